@@ -1,0 +1,125 @@
+"""Benchmark of Talos's imagination: real-time factor of `World.simulate` for the pick-and-place plan.
+
+Ceilings measured in the same run, on the same model:
+- replay: raw `mujoco.mj_step` (10 steps per call) replaying the exact control sequence the plan's
+  controllers produced, with no monitoring or control logic: the physics cost of the same motion;
+- idle: raw `mujoco.mj_step` from the initial state with constant controls (nothing moving).
+
+Targets: simulate >= 20x real time, and within 3x of the replay ceiling.
+Writes bench-results/talos.json at the repository root.
+
+Usage: .venv/bin/python scripts/bench/talos.py [--repeats N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from logos_talos.scenarios import pick_and_place
+from logos_talos.world import World
+
+PLAN = pick_and_place()
+
+
+def bench_simulate(world: World, repeats: int) -> tuple[list[float], float]:
+    rates = []
+    sim_s = 0.0
+    for _ in range(repeats):
+        t = time.perf_counter()
+        result = world.simulate(PLAN)
+        wall = time.perf_counter() - t
+        if not result.success:
+            raise SystemExit(f"the plan failed in simulation: {result.outcomes[-1].failure}")
+        sim_s = sum(o.sim_duration for o in result.outcomes)
+        rates.append(sim_s / wall)
+    return rates, sim_s
+
+
+def record_controls(world: World) -> np.ndarray:
+    controls: list[np.ndarray] = []
+    world.simulate(PLAN, tick=lambda data: controls.append(data.ctrl.copy()))
+    return np.array(controls)
+
+
+def bench_replay(world: World, controls: np.ndarray, repeats: int) -> list[float]:
+    m = world.model
+    d = mujoco.MjData(m)
+    nstep = world.scene.physics.control_every
+    sim_s = len(controls) * nstep * m.opt.timestep
+    rates = []
+    for _ in range(repeats):
+        mujoco.mj_copyData(d, m, world.data)
+        t = time.perf_counter()
+        for c in controls:
+            d.ctrl[:] = c
+            mujoco.mj_step(m, d, nstep=nstep)
+        rates.append(sim_s / (time.perf_counter() - t))
+    return rates
+
+
+def bench_idle(world: World, repeats: int, steps: int = 5000) -> list[float]:
+    m = world.model
+    d = mujoco.MjData(m)
+    rates = []
+    for _ in range(repeats):
+        mujoco.mj_copyData(d, m, world.data)
+        t = time.perf_counter()
+        for _ in range(steps // 10):
+            mujoco.mj_step(m, d, nstep=10)
+        rates.append(steps * m.opt.timestep / (time.perf_counter() - t))
+    return rates
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[2] / "bench-results" / "talos.json")
+    args = parser.parse_args()
+
+    world = World()
+    world.simulate(PLAN)  # warm-up
+    sim_rates, sim_s = bench_simulate(world, args.repeats)
+    controls = record_controls(world)
+    replay_rates = bench_replay(world, controls, args.repeats)
+    idle_rates = bench_idle(world, args.repeats)
+
+    simulate_rtf = statistics.median(sim_rates)
+    replay_rtf = statistics.median(replay_rates)
+    idle_rtf = statistics.median(idle_rates)
+    result = {
+        "benchmark": "talos simulate, four-step pick-and-place",
+        "plan": [str(s) for s in PLAN],
+        "simulated_seconds": round(sim_s, 4),
+        "repeats": args.repeats,
+        "timestep": world.model.opt.timestep,
+        "control_every": world.scene.physics.control_every,
+        "simulate_rtf_median": round(simulate_rtf, 2),
+        "simulate_rtf_all": [round(r, 2) for r in sim_rates],
+        "raw_mj_step_replay_rtf_median": round(replay_rtf, 2),
+        "raw_mj_step_idle_rtf_median": round(idle_rtf, 2),
+        "ceiling_over_simulate": round(replay_rtf / simulate_rtf, 3),
+        "idle_ceiling_over_simulate": round(idle_rtf / simulate_rtf, 3),
+        "targets": {"simulate_rtf_min": 20.0, "ceiling_over_simulate_max": 3.0},
+        "meets_targets": simulate_rtf >= 20.0 and replay_rtf / simulate_rtf <= 3.0,
+        "mujoco": mujoco.__version__,
+        "python": platform.python_version(),
+        "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cpus",
+    }
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"simulate:               {simulate_rtf:7.1f}x real time (median of {args.repeats}, {sim_s:.2f} s simulated)")
+    print(f"raw mj_step, replay:    {replay_rtf:7.1f}x real time  (ceiling; ratio {replay_rtf / simulate_rtf:.2f})")
+    print(f"raw mj_step, idle:      {idle_rtf:7.1f}x real time  (ratio {idle_rtf / simulate_rtf:.2f})")
+    print(f"targets met: {result['meets_targets']}  -> {args.out}")
+
+
+if __name__ == "__main__":
+    main()

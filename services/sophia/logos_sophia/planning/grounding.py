@@ -1,0 +1,700 @@
+"""Model checking and grounding: from a typed lifted ``DomainModel`` to an integer STRIPS task.
+
+Grounding instantiates every schema with the entities of matching types, but only where its
+positive preconditions can be met in the *relaxed* problem (delete effects ignored): a semi-naive
+fixpoint joins each schema's preconditions against the facts reached so far, seeded by the facts
+that were new in the previous round. Static predicates (never caused or deleted by any schema) are
+checked during the join and then dropped from the ground actions. Negative preconditions on fluent
+facts are compiled into positive "not" facts so the search and its heuristic see plain STRIPS.
+
+Facts of the resulting ``Task`` are small integers; states are frozensets of them.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from logos_shared.domain import DomainModel, Goal, Schema
+from logos_shared.facts import Fact
+
+from logos_sophia.planning.errors import PlanningModelError
+
+
+# --------------------------------------------------------------------------------------------
+# Model index and checks
+# --------------------------------------------------------------------------------------------
+
+
+class ModelIndex:
+    """Checked lookup tables over a domain model (types, entities, predicates)."""
+
+    def __init__(self, model: DomainModel) -> None:
+        self.model = model
+        parents: dict[str, str | None] = {}
+        for t in model.types:
+            if t.name in parents and parents[t.name] != t.parent:
+                raise PlanningModelError(f"type {t.name!r} is declared twice with different parents")
+            parents[t.name] = t.parent
+        for t in model.types:
+            if t.parent is not None and t.parent not in parents:
+                raise PlanningModelError(f"type {t.name!r} has unknown parent type {t.parent!r}")
+        self.parents = parents
+        # ancestors (including the type itself); detects cycles
+        self.ancestors: dict[str, tuple[str, ...]] = {}
+        for name in parents:
+            chain = [name]
+            seen = {name}
+            cur = parents[name]
+            while cur is not None:
+                if cur in seen:
+                    raise PlanningModelError(f"type hierarchy has a cycle through {cur!r}")
+                seen.add(cur)
+                chain.append(cur)
+                cur = parents[cur]
+            self.ancestors[name] = tuple(chain)
+
+        self.entity_type: dict[str, str] = {}
+        for e in model.entities:
+            if e.type not in parents:
+                raise PlanningModelError(f"entity {e.name!r} has unknown type {e.type!r}")
+            if e.name in self.entity_type and self.entity_type[e.name] != e.type:
+                raise PlanningModelError(f"entity {e.name!r} is declared twice with different types")
+            if e.name.startswith("?"):
+                raise PlanningModelError(f"entity name {e.name!r} must not start with '?'")
+            self.entity_type[e.name] = e.type
+        # entities of each type, subtypes included, in declaration order
+        members: dict[str, list[str]] = {name: [] for name in parents}
+        for ent, typ in self.entity_type.items():
+            for anc in self.ancestors[typ]:
+                members[anc].append(ent)
+        self.members: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in members.items()}
+        self.member_sets: dict[str, frozenset[str]] = {k: frozenset(v) for k, v in members.items()}
+
+        self.arity: dict[str, int] = {}
+        for p in model.predicates:
+            for par in p.parameters:
+                self._check_type(par.type, f"predicate {p.name!r}")
+            if p.name in self.arity and self.arity[p.name] != p.arity:
+                raise PlanningModelError(f"predicate {p.name!r} is declared twice with different arity")
+            self.arity[p.name] = p.arity
+
+        self.schemas: dict[str, Schema] = {}
+        for s in model.schemas:
+            if s.name in self.schemas:
+                raise PlanningModelError(f"schema {s.name!r} is declared twice")
+            self._check_schema(s)
+            self.schemas[s.name] = s
+
+        for f in model.facts:
+            self.check_ground_fact(f, "initial state")
+
+    def is_subtype(self, sub: str, sup: str) -> bool:
+        return sup in self.ancestors.get(sub, ())
+
+    def _check_type(self, typ: str, where: str) -> None:
+        if typ not in self.parents:
+            raise PlanningModelError(f"{where}: unknown type {typ!r}")
+
+    def _check_fact_shape(self, f: Fact, where: str) -> None:
+        if f.predicate not in self.arity:
+            raise PlanningModelError(f"{where}: unknown predicate {f.predicate!r} in {f}")
+        if len(f.args) != self.arity[f.predicate]:
+            raise PlanningModelError(
+                f"{where}: {f} has {len(f.args)} arguments, predicate {f.predicate!r} takes "
+                f"{self.arity[f.predicate]}"
+            )
+
+    def check_ground_fact(self, f: Fact, where: str) -> None:
+        self._check_fact_shape(f, where)
+        for a in f.args:
+            if a not in self.entity_type:
+                raise PlanningModelError(f"{where}: {f} refers to unknown entity {a!r}")
+
+    def _check_schema(self, s: Schema) -> None:
+        where = f"schema {s.name!r}"
+        names = set()
+        for par in s.parameters:
+            if par.name in names:
+                raise PlanningModelError(f"{where}: parameter {par.name!r} is declared twice")
+            names.add(par.name)
+            self._check_type(par.type, where)
+
+        def check_arg(a: str, ctx: str) -> None:
+            if a.startswith("?"):
+                if a not in names:
+                    raise PlanningModelError(f"{where}: {ctx} uses undeclared parameter {a!r}")
+            elif a not in self.entity_type:
+                raise PlanningModelError(f"{where}: {ctx} refers to unknown entity {a!r}")
+
+        for group in (s.requires, s.requires_not, s.causes, s.deletes):
+            for f in group:
+                self._check_fact_shape(f, where)
+                for a in f.args:
+                    check_arg(a, str(f))
+        for label, pairs in (("distinct", s.distinct), ("equal", s.equal)):
+            for pair in pairs:
+                if len(pair) != 2:
+                    raise PlanningModelError(f"{where}: {label} constraint {pair!r} is not a pair")
+                for a in pair:
+                    check_arg(a, f"{label} constraint {pair!r}")
+
+    def check_goal(self, goal: Goal) -> None:
+        for f in goal.facts:
+            self.check_ground_fact(f, "goal")
+        for f in goal.facts_not:
+            self.check_ground_fact(f, "goal (negated)")
+
+
+# --------------------------------------------------------------------------------------------
+# Ground task
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Task:
+    """A grounded STRIPS task over integer facts.
+
+    ``facts[i]`` is ``(Fact, positive)``: ``positive=False`` marks the compiled "not" fact that
+    stands for a fluent being false (used by negative preconditions and negative goals).
+    Operator ``o`` has ``names[o]`` (schema name), ``args[o]``, ``costs[o]`` and integer sets
+    ``pre[o]``, ``add[o]``, ``dele[o]`` (``dele`` never overlaps ``add``).
+    """
+
+    facts: list[tuple[Fact, bool]]
+    init: frozenset[int]
+    goal: frozenset[int]
+    names: list[str]
+    args: list[tuple[str, ...]]
+    costs: list[float]
+    pre: list[frozenset[int]]
+    add: list[frozenset[int]]
+    dele: list[frozenset[int]]
+    schema_of: list[Schema]
+    stats: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def num_ops(self) -> int:
+        return len(self.names)
+
+    def signature(self, o: int) -> str:
+        return f"{self.names[o]}({', '.join(self.args[o])})"
+
+
+@dataclass
+class GroundingFailure:
+    """The goal cannot be reached even in the relaxed problem; ``reason`` says why."""
+
+    reason: str
+    unreachable: tuple[Fact, ...] = ()
+    negated: tuple[Fact, ...] = ()
+
+
+def parse_signature(sig: object) -> tuple[str, tuple[str, ...]]:
+    """Normalise a ground step signature: ``"Name(a, b)"``, ``(name, args)`` or a step object."""
+    if isinstance(sig, str):
+        try:
+            f = Fact.parse(sig)
+        except ValueError as exc:
+            raise PlanningModelError(f"not a ground step signature: {sig!r}") from exc
+        return f.predicate, f.args
+    if isinstance(sig, tuple) and len(sig) == 2 and isinstance(sig[0], str):
+        return sig[0], tuple(sig[1])
+    schema = getattr(sig, "schema", None)
+    args = getattr(sig, "args", None)
+    if isinstance(schema, str) and args is not None:
+        return schema, tuple(args)
+    raise PlanningModelError(f"not a ground step signature: {sig!r}")
+
+
+class _FactStore:
+    """Facts by predicate with per-position indexes; append-only."""
+
+    __slots__ = ("lists", "members", "index")
+
+    def __init__(self) -> None:
+        self.lists: dict[str, list[tuple[str, ...]]] = {}
+        self.members: dict[str, set[tuple[str, ...]]] = {}
+        self.index: dict[tuple[str, int, str], list[tuple[str, ...]]] = {}
+
+    def add(self, pred: str, args: tuple[str, ...]) -> bool:
+        mem = self.members.get(pred)
+        if mem is None:
+            mem = self.members[pred] = set()
+            self.lists[pred] = []
+        if args in mem:
+            return False
+        mem.add(args)
+        self.lists[pred].append(args)
+        index = self.index
+        for i, a in enumerate(args):
+            key = (pred, i, a)
+            lst = index.get(key)
+            if lst is None:
+                index[key] = [args]
+            else:
+                lst.append(args)
+        return True
+
+    def has(self, pred: str, args: tuple[str, ...]) -> bool:
+        mem = self.members.get(pred)
+        return mem is not None and args in mem
+
+
+_EMPTY: list = []
+
+
+class _SchemaGrounder:
+    """Join plan for one schema: compiled literal steps, one ordering per seed literal."""
+
+    def __init__(self, schema: Schema, index: ModelIndex, static_preds: set[str]) -> None:
+        self.schema = schema
+        params = [p.name for p in schema.parameters]
+        self.params = params
+        self.pidx = {p: i for i, p in enumerate(params)}
+        self.domains = [index.member_sets[p.type] for p in schema.parameters]
+        self.domain_lists = [index.members[p.type] for p in schema.parameters]
+        pos = list(dict.fromkeys(schema.requires))
+        self.literals = pos
+        self.fluent_positions = [i for i, f in enumerate(pos) if f.predicate not in static_preds]
+        self.static_preds = static_preds
+        self.bound_by_pre = set()
+        for f in pos:
+            for a in f.args:
+                if a.startswith("?"):
+                    self.bound_by_pre.add(self.pidx[a])
+        self.free = [i for i in range(len(params)) if i not in self.bound_by_pre]
+        self.constraints_distinct = [tuple(self._term(a) for a in pair) for pair in schema.distinct]
+        self.constraints_equal = [tuple(self._term(a) for a in pair) for pair in schema.equal]
+        self.neg_static = [
+            (f.predicate, tuple(self._term(a) for a in f.args))
+            for f in schema.requires_not
+            if f.predicate in static_preds
+        ]
+        self._orders: dict[int | None, list] = {}
+
+    def _term(self, a: str) -> tuple[bool, object]:
+        return (True, self.pidx[a]) if a.startswith("?") else (False, a)
+
+    def order(self, seed: int | None) -> list:
+        """Compile the join steps with literal ``seed`` first (``None``: greedy from scratch)."""
+        cached = self._orders.get(seed)
+        if cached is not None:
+            return cached
+        remaining = list(range(len(self.literals)))
+        bound: set[int] = set()
+        steps = []
+        if seed is not None:
+            remaining.remove(seed)
+            steps.append(self._compile(seed, bound))
+        while remaining:
+            def score(i: int) -> tuple:
+                f = self.literals[i]
+                args = f.args
+                nb = sum(1 for a in args if not a.startswith("?") or self.pidx[a] in bound)
+                full = nb == len(args)
+                return (not full, -nb, f.predicate not in self.static_preds, i)
+
+            best = min(remaining, key=score)
+            remaining.remove(best)
+            steps.append(self._compile(best, bound))
+        self._orders[seed] = steps
+        return steps
+
+    def _compile(self, li: int, bound: set[int]) -> tuple:
+        f = self.literals[li]
+        checks = []  # (pos, kind, value): kind 0 constant, 1 bound param, 2 bind param
+        full = True
+        key_pos = -1
+        before = set(bound)
+        for pos_i, a in enumerate(f.args):
+            if not a.startswith("?"):
+                checks.append((pos_i, 0, a))
+                if key_pos < 0:
+                    key_pos = pos_i
+            else:
+                pi = self.pidx[a]
+                if pi in bound:
+                    checks.append((pos_i, 1, pi))
+                    if key_pos < 0 and pi in before:
+                        key_pos = pos_i
+                else:
+                    full = False
+                    checks.append((pos_i, 2, pi))
+                    bound.add(pi)  # later occurrences in the same literal become checks
+        # a parameter repeated within the literal is bound by its first occurrence, checked after
+        return (f.predicate, tuple(checks), full, key_pos)
+
+    def ground(self, store: _FactStore, seed: int | None, seed_facts: list, emit) -> None:
+        steps = self.order(seed)
+        binding: list = [None] * len(self.params)
+        n = len(steps)
+        domains = self.domains
+
+        def rec(k: int) -> None:
+            if k == n:
+                self._finish(binding, emit)
+                return
+            pred, checks, full, key_pos = steps[k]
+            if full:
+                tup = tuple(val if kind == 0 else binding[val] for _, kind, val in checks)
+                if store.has(pred, tup):
+                    rec(k + 1)
+                return
+            if k == 0 and seed is not None:
+                cands = seed_facts
+            elif key_pos >= 0:
+                kind, val = checks[key_pos][1], checks[key_pos][2]
+                v = val if kind == 0 else binding[val]
+                cands = store.index.get((pred, key_pos, v), _EMPTY)
+            else:
+                cands = store.lists.get(pred, _EMPTY)
+            newly: list[int] = []
+            for tup in cands:
+                ok = True
+                for pos_i, kind, val in checks:
+                    x = tup[pos_i]
+                    if kind == 0:
+                        if x != val:
+                            ok = False
+                            break
+                    elif kind == 1:
+                        if binding[val] != x:
+                            ok = False
+                            break
+                    else:
+                        if x not in domains[val]:
+                            ok = False
+                            break
+                        binding[val] = x
+                        newly.append(val)
+                if ok:
+                    rec(k + 1)
+                for pi in newly:
+                    binding[pi] = None
+                newly.clear()
+
+        rec(0)
+
+    def _finish(self, binding: list, emit) -> None:
+        if self.free:
+            choices = [self.domain_lists[i] for i in self.free]
+            for combo in itertools.product(*choices):
+                for i, v in zip(self.free, combo):
+                    binding[i] = v
+                self._check_emit(binding, emit)
+            for i in self.free:
+                binding[i] = None
+        else:
+            self._check_emit(binding, emit)
+
+    def _check_emit(self, binding: list, emit) -> None:
+        for (pa, a), (pb, b) in self.constraints_distinct:
+            va = binding[a] if pa else a
+            vb = binding[b] if pb else b
+            if va == vb:
+                return
+        for (pa, a), (pb, b) in self.constraints_equal:
+            va = binding[a] if pa else a
+            vb = binding[b] if pb else b
+            if va != vb:
+                return
+        emit(self, tuple(binding))
+
+    def neg_static_ok(self, args: tuple[str, ...], static: _FactStore) -> bool:
+        for pred, terms in self.neg_static:
+            tup = tuple(args[v] if p else v for p, v in terms)
+            if static.has(pred, tup):
+                return False
+        return True
+
+
+def _inst(f: Fact, pidx: dict[str, int], args: tuple[str, ...]) -> Fact:
+    return Fact(f.predicate, tuple(args[pidx[a]] if a.startswith("?") else a for a in f.args))
+
+
+def ground(
+    model: DomainModel,
+    goal: Goal,
+    *,
+    exclude_actions: Iterable[object] = (),
+    exclude_schemas: Iterable[str] = (),
+    index: ModelIndex | None = None,
+) -> Task | GroundingFailure:
+    """Check the model and goal, then ground them into a ``Task`` (or say why the goal is
+    relaxed-unreachable). Raises ``PlanningModelError`` on a malformed model or goal."""
+    idx = index if index is not None else ModelIndex(model)
+    idx.check_goal(goal)
+    excluded_schemas = set(exclude_schemas)
+    for name in excluded_schemas:
+        if name not in idx.schemas:
+            raise PlanningModelError(f"cannot exclude unknown schema {name!r}")
+    excluded_actions = {parse_signature(s) for s in exclude_actions}
+    schemas = [s for s in model.schemas if s.name not in excluded_schemas]
+
+    fluent_preds: set[str] = set()
+    for s in schemas:
+        for f in s.causes:
+            fluent_preds.add(f.predicate)
+        for f in s.deletes:
+            fluent_preds.add(f.predicate)
+    static_preds = set(idx.arity) - fluent_preds
+
+    init_facts = list(dict.fromkeys(model.facts))
+    static = _FactStore()
+    for f in init_facts:
+        if f.predicate in static_preds:
+            static.add(f.predicate, f.args)
+
+    # ---- relaxed reachability fixpoint (semi-naive) ----
+    store = _FactStore()  # every reached fact, static ones included
+    for f in init_facts:
+        store.add(f.predicate, f.args)
+    grounders = [_SchemaGrounder(s, idx, static_preds) for s in schemas]
+    actions: dict[tuple[int, tuple[str, ...]], None] = {}
+    gid = {id(g): i for i, g in enumerate(grounders)}
+    pending: list[tuple[str, tuple[str, ...]]] = []
+
+    def emit(g: _SchemaGrounder, args: tuple[str, ...]) -> None:
+        key = (gid[id(g)], args)
+        if key in actions:
+            return
+        if (g.schema.name, args) in excluded_actions:
+            return
+        if not g.neg_static_ok(args, static):
+            return
+        actions[key] = None
+        pidx = g.pidx
+        for f in g.schema.causes:
+            fa = tuple(args[pidx[a]] if a.startswith("?") else a for a in f.args)
+            if not store.has(f.predicate, fa):
+                pending.append((f.predicate, fa))
+
+    # round 0: full join against the initial state
+    for g in grounders:
+        g.ground(store, None, _EMPTY, emit)
+    rounds = 1
+    while pending:
+        delta: dict[str, list[tuple[str, ...]]] = {}
+        for pred, fa in pending:
+            if store.add(pred, fa):
+                delta.setdefault(pred, []).append(fa)
+        pending = []
+        if not delta:
+            break
+        rounds += 1
+        for g in grounders:
+            for li in g.fluent_positions:
+                facts = delta.get(g.literals[li].predicate)
+                if facts:
+                    g.ground(store, li, facts, emit)
+
+    # ---- goal reachability ----
+    init_set = set(init_facts)
+    unreachable = [f for f in goal.facts if not store.has(f.predicate, f.args)]
+    # a negated goal fact that holds now needs a reachable action deleting it
+    deletable: set[Fact] = set()
+    ground_list = [(grounders[gi], args) for gi, args in actions]
+    for g, args in ground_list:
+        if g.schema.deletes:
+            for f in g.schema.deletes:
+                deletable.add(_inst(f, g.pidx, args))
+    undeletable = [f for f in goal.facts_not if f in init_set and f not in deletable]
+    if unreachable or undeletable:
+        return GroundingFailure(
+            _unreachable_reason(unreachable, undeletable, idx, model, excluded_schemas, excluded_actions),
+            tuple(unreachable),
+            tuple(undeletable),
+        )
+
+    # ---- build the integer task ----
+    fact_id: dict[tuple[Fact, bool], int] = {}
+    facts: list[tuple[Fact, bool]] = []
+
+    def fid(f: Fact, positive: bool = True) -> int:
+        key = (f, positive)
+        i = fact_id.get(key)
+        if i is None:
+            i = fact_id[key] = len(facts)
+            facts.append(key)
+        return i
+
+    reached = lambda f: store.has(f.predicate, f.args)  # noqa: E731
+    # negated fluent facts that matter: in negative preconditions (reachable fact) or negative goals
+    neg_needed: set[Fact] = set()
+    for g, args in ground_list:
+        for f in g.schema.requires_not:
+            if f.predicate not in static_preds:
+                gf = _inst(f, g.pidx, args)
+                if reached(gf):
+                    neg_needed.add(gf)
+    for f in goal.facts_not:
+        if reached(f):
+            neg_needed.add(f)
+
+    names: list[str] = []
+    oargs: list[tuple[str, ...]] = []
+    costs: list[float] = []
+    pres: list[frozenset[int]] = []
+    adds: list[frozenset[int]] = []
+    dels: list[frozenset[int]] = []
+    schema_of: list[Schema] = []
+    for g, args in ground_list:
+        s = g.schema
+        pidx = g.pidx
+        pre = set()
+        for f in s.requires:
+            if f.predicate not in static_preds:
+                pre.add(fid(_inst(f, pidx, args)))
+        for f in s.requires_not:
+            if f.predicate not in static_preds:
+                gf = _inst(f, pidx, args)
+                if gf in neg_needed:
+                    pre.add(fid(gf, False))
+        add_f = {_inst(f, pidx, args) for f in s.causes}
+        del_f = {_inst(f, pidx, args) for f in s.deletes} - add_f
+        add = {fid(f) for f in add_f}
+        dele = set()
+        for f in del_f:
+            if reached(f):
+                dele.add(fid(f))
+            if f in neg_needed:
+                add.add(fid(f, False))
+        for f in add_f:
+            if f in neg_needed:
+                dele.add(fid(f, False))
+        if add <= pre and not dele:
+            continue  # changes nothing
+        names.append(s.name)
+        oargs.append(args)
+        costs.append(float(s.cost))
+        pres.append(frozenset(pre))
+        adds.append(frozenset(add))
+        dels.append(frozenset(dele))
+        schema_of.append(s)
+
+    init = set()
+    for f in init_facts:
+        if f.predicate not in static_preds:
+            init.add(fid(f))
+    for f in neg_needed:
+        if f not in init_set:
+            init.add(fid(f, False))
+    goal_ids = set()
+    for f in goal.facts:
+        if f.predicate in static_preds:
+            continue  # holds (it was reachable, so it is in the initial state)
+        goal_ids.add(fid(f))
+    for f in goal.facts_not:
+        if f in neg_needed:
+            goal_ids.add(fid(f, False))
+
+    task = Task(
+        facts=facts,
+        init=frozenset(init),
+        goal=frozenset(goal_ids),
+        names=names,
+        args=oargs,
+        costs=costs,
+        pre=pres,
+        add=adds,
+        dele=dels,
+        schema_of=schema_of,
+    )
+    task = _prune_unreachable(task)
+    if task is None:
+        return GroundingFailure("the goal is unreachable even ignoring delete effects (negative preconditions block it)")
+    task.stats["grounding_rounds"] = rounds
+    return task
+
+
+def _prune_unreachable(task: Task) -> Task | None:
+    """Second relaxed reachability pass over the integer task (now including "not" facts)."""
+    n = task.num_ops
+    pre_of: dict[int, list[int]] = {}
+    count = [len(p) for p in task.pre]
+    for o in range(n):
+        for f in task.pre[o]:
+            pre_of.setdefault(f, []).append(o)
+    reached = set(task.init)
+    queue = list(reached)
+    live = [o for o in range(n) if count[o] == 0]
+    for o in live:
+        for a in task.add[o]:
+            if a not in reached:
+                reached.add(a)
+                queue.append(a)
+    while queue:
+        f = queue.pop()
+        for o in pre_of.get(f, ()):
+            count[o] -= 1
+            if count[o] == 0:
+                live.append(o)
+                for a in task.add[o]:
+                    if a not in reached:
+                        reached.add(a)
+                        queue.append(a)
+    if not task.goal <= reached:
+        return None
+    if len(live) == n:
+        return task
+    keep = sorted(live)
+    return Task(
+        facts=task.facts,
+        init=task.init,
+        goal=task.goal,
+        names=[task.names[o] for o in keep],
+        args=[task.args[o] for o in keep],
+        costs=[task.costs[o] for o in keep],
+        pre=[task.pre[o] for o in keep],
+        add=[task.add[o] for o in keep],
+        dele=[task.dele[o] for o in keep],
+        schema_of=[task.schema_of[o] for o in keep],
+        stats=task.stats,
+    )
+
+
+def _could_cause(s: Schema, f: Fact, idx: ModelIndex, negative: bool) -> bool:
+    effects = s.deletes if negative else s.causes
+    for e in effects:
+        if e.predicate != f.predicate or len(e.args) != len(f.args):
+            continue
+        binding: dict[str, str] = {}
+        ok = True
+        for a, v in zip(e.args, f.args):
+            if a.startswith("?"):
+                typ = next(p.type for p in s.parameters if p.name == a)
+                if v not in idx.member_sets[typ] or binding.setdefault(a, v) != v:
+                    ok = False
+                    break
+            elif a != v:
+                ok = False
+                break
+        if ok:
+            return True
+    return False
+
+
+def _unreachable_reason(
+    unreachable: list[Fact],
+    undeletable: list[Fact],
+    idx: ModelIndex,
+    model: DomainModel,
+    excluded_schemas: set[str],
+    excluded_actions: set,
+) -> str:
+    parts = []
+    for f, negative in [(f, False) for f in unreachable] + [(f, True) for f in undeletable]:
+        causers = [s.name for s in model.schemas if _could_cause(s, f, idx, negative)]
+        verb = "deletes" if negative else "causes"
+        what = f"goal fact not {f} is unachievable" if negative else f"goal fact {f} is unreachable"
+        if not causers:
+            parts.append(f"{what}: no schema {verb} it")
+        elif all(c in excluded_schemas for c in causers):
+            parts.append(f"{what}: every schema that {verb} it is excluded ({', '.join(causers)})")
+        else:
+            live = [c for c in causers if c not in excluded_schemas]
+            extra = " (some groundings are excluded)" if excluded_actions else ""
+            parts.append(f"{what}: no reachable grounding of {', '.join(live)} {verb} it{extra}")
+    return "; ".join(parts)

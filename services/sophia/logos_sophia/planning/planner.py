@@ -1,0 +1,100 @@
+"""The planner entry point: ground, search, shorten, and attach the causal structure."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+
+from logos_shared.domain import DomainModel, Goal
+from logos_shared.facts import Fact
+
+from logos_sophia.planning.grounding import GroundingFailure, Task, ground
+from logos_sophia.planning.plan import (
+    LimitReached,
+    PlanFound,
+    PlanResult,
+    PlanStep,
+    SearchStats,
+    Unsolvable,
+    build_plan,
+)
+from logos_sophia.planning.search import greedy_search, shorten
+
+
+def solve(
+    model: DomainModel,
+    goal: Goal | Iterable[Fact],
+    *,
+    time_limit: float | None = 60.0,
+    node_limit: int | None = None,
+    exclude_actions: Iterable[object] = (),
+    exclude_schemas: Iterable[str] = (),
+    shorten_plan: bool = True,
+) -> PlanResult:
+    """Plan from the model's current facts to ``goal``.
+
+    ``time_limit`` (seconds, wall clock, grounding included) and ``node_limit`` (expanded states)
+    bound the search; ``None`` means unbounded. ``exclude_actions`` lists ground actions the plan
+    must not use (signatures like ``"MoveToPlace(gripper, red_block, red_block, target_bin)"``,
+    ``(schema, args)`` pairs or plan steps); ``exclude_schemas`` lists schema names to leave out.
+
+    Returns ``PlanFound``, ``Unsolvable`` (with a reason) or ``LimitReached``; raises
+    ``PlanningModelError`` on a malformed model or goal.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(goal, Goal):
+        goal = Goal(facts=tuple(goal))
+    deadline = None if time_limit is None else t0 + time_limit
+    task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas)
+    t1 = time.perf_counter()
+    if isinstance(task, GroundingFailure):
+        stats = SearchStats(grounding_s=t1 - t0, total_s=t1 - t0)
+        return Unsolvable(task.reason, task.unreachable + task.negated, stats)
+    if deadline is not None and t1 > deadline:
+        return LimitReached("time", _stats(task, None, t0, t1, t1))
+    outcome = greedy_search(task, deadline=deadline, node_limit=node_limit)
+    t2 = time.perf_counter()
+    if outcome.status == "exhausted":
+        return Unsolvable(
+            f"search space exhausted ({outcome.expanded} states): no sequence of actions reaches "
+            "the goal",
+            (),
+            _stats(task, outcome, t0, t1, t2),
+        )
+    if outcome.status in ("time", "nodes"):
+        return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
+    ops = shorten(task, outcome.plan) if shorten_plan else outcome.plan
+    steps = [_step(task, i, o) for i, o in enumerate(ops)]
+    plan = build_plan(steps, model.facts, goal)
+    t3 = time.perf_counter()
+    return PlanFound(plan, _stats(task, outcome, t0, t1, t3))
+
+
+def _stats(task: Task, outcome, t0: float, t1: float, t2: float) -> SearchStats:
+    return SearchStats(
+        expanded=outcome.expanded if outcome else 0,
+        generated=outcome.generated if outcome else 0,
+        ground_actions=task.num_ops,
+        ground_facts=len(task.facts),
+        initial_h=outcome.initial_h if outcome else None,
+        raw_plan_length=len(outcome.plan) if outcome else 0,
+        grounding_s=t1 - t0,
+        search_s=t2 - t1,
+        total_s=t2 - t0,
+    )
+
+
+def _step(task: Task, index: int, o: int) -> PlanStep:
+    schema = task.schema_of[o]
+    args = task.args[o]
+    binding = {p.name: a for p, a in zip(schema.parameters, args)}
+    return PlanStep(
+        index=index,
+        schema=schema.name,
+        args=args,
+        cost=float(schema.cost),
+        requires=tuple(f.substitute(binding) for f in schema.requires),
+        requires_not=tuple(f.substitute(binding) for f in schema.requires_not),
+        causes=tuple(f.substitute(binding) for f in schema.causes),
+        deletes=tuple(f.substitute(binding) for f in schema.deletes),
+    )

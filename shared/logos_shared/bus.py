@@ -1,0 +1,304 @@
+"""The LOGOS bus: typed queryables, calls, pub/sub and presence over Zenoh.
+
+Every handler replies: the typed result, or an `Error` when decoding fails, the handler raises, or
+the caller speaks another schema version. A call returns the typed reply or raises a `LogosError`:
+`NoSuchService` at once when nobody serves the key, `Timeout` when the reply is late, and the
+remote error's own class otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, TypeVar
+
+import msgspec
+import zenoh
+
+from logos_shared import keys
+from logos_shared.config import BusConfig
+from logos_shared.errors import (
+    InternalError,
+    LogosError,
+    NoReply,
+    NoSuchService,
+    Timeout,
+    Unavailable,
+    VersionMismatch,
+    decode_failure,
+    raise_error,
+)
+from logos_shared.messages.base import SCHEMA_VERSION, Endpoint, Error, Message, Topic
+
+log = logging.getLogger("logos.bus")
+
+ReqT = TypeVar("ReqT", bound=Message)
+RepT = TypeVar("RepT", bound=Message)
+
+_ENCODER = msgspec.msgpack.Encoder()
+_VERSION = SCHEMA_VERSION.encode()
+_decoders: dict[Any, msgspec.msgpack.Decoder] = {}
+_decoders_lock = threading.Lock()
+
+
+def decoder_for(kind: Any) -> msgspec.msgpack.Decoder:
+    """The msgpack decoder of a type, built once and shared."""
+    dec = _decoders.get(kind)
+    if dec is None:
+        with _decoders_lock:
+            dec = _decoders.setdefault(kind, msgspec.msgpack.Decoder(kind))
+    return dec
+
+
+def encode(message: Message) -> bytes:
+    return _ENCODER.encode(message)
+
+
+def zenoh_config(config: BusConfig, mode: str | None = None) -> zenoh.Config:
+    """A Zenoh configuration with explicit endpoints and multicast scouting off.
+
+    A router listens on ``config.router_endpoint``; a client or peer connects to it.
+    """
+    mode = mode or config.mode
+    if mode not in ("router", "client", "peer"):
+        raise ValueError(f"bus mode must be router, client or peer, not {mode!r}")
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(mode))
+    conf.insert_json5("scouting/multicast/enabled", "false")
+    conf.insert_json5("scouting/gossip/enabled", "false" if mode == "router" else "true")
+    if mode == "router":
+        conf.insert_json5("listen/endpoints", json.dumps([config.router_endpoint]))
+    else:
+        conf.insert_json5("listen/endpoints", "[]")
+        conf.insert_json5("connect/endpoints", json.dumps([config.router_endpoint]))
+    return conf
+
+
+class Server:
+    """A queryable that decodes, dispatches to its handler on a worker pool, and always replies."""
+
+    def __init__(self, bus: Bus, endpoint: Endpoint, handler: Callable[[Any], Message]) -> None:
+        self.endpoint = endpoint
+        self._handler = handler
+        self._bus = bus
+        self._key = keys.query_key(endpoint.service, endpoint.verb)
+        self._decoder = decoder_for(endpoint.request)
+        self._queryable = bus.session.declare_queryable(self._key, self._on_query, complete=True)
+
+    def _on_query(self, query: zenoh.Query) -> None:
+        self._bus.executor.submit(self._answer, query)
+
+    def _answer(self, query: zenoh.Query) -> None:
+        try:
+            reply = self._dispatch(query)
+        except Exception:  # the last guard: a reply must still go out
+            log.exception("reply construction failed on %s", self._key)
+            reply = InternalError("reply construction failed").to_error()
+        try:
+            query.reply(self._key, encode(reply))
+        except Exception:
+            log.exception("could not send the reply on %s", self._key)
+        finally:
+            del query
+
+    def _dispatch(self, query: zenoh.Query) -> Message:
+        attachment = query.attachment
+        peer_version = attachment.to_bytes() if attachment is not None else b""
+        if peer_version != _VERSION:
+            return VersionMismatch(
+                f"{self.endpoint.service} speaks schema {SCHEMA_VERSION}, the caller "
+                f"{peer_version.decode(errors='replace') or 'sent no version'}",
+                expected=SCHEMA_VERSION,
+            ).to_error()
+        payload = query.payload
+        try:
+            request = self._decoder.decode(payload.to_bytes() if payload is not None else b"")
+        except msgspec.DecodeError as exc:
+            return decode_failure(exc).to_error()
+        try:
+            result = self._handler(request)
+        except LogosError as exc:
+            return exc.to_error()
+        except Exception as exc:
+            log.exception("handler of %s raised", self._key)
+            return InternalError(f"{type(exc).__name__}: {exc}", service=self.endpoint.service).to_error()
+        if not isinstance(result, (self.endpoint.reply, Error)):
+            return InternalError(
+                f"handler of {self._key} returned {type(result).__name__}, not {self.endpoint.reply.__name__}"
+            ).to_error()
+        return result
+
+    def close(self) -> None:
+        self._queryable.undeclare()
+
+    def __enter__(self) -> Server:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class Subscription:
+    """A typed subscriber; events that fail to decode are logged and dropped."""
+
+    def __init__(self, bus: Bus, topic: Topic, callback: Callable[[Any], None]) -> None:
+        self.topic = topic
+        self._callback = callback
+        self._decoder = decoder_for(topic.event)
+        self._subscriber = bus.session.declare_subscriber(keys.event_key(topic.name), self._on_sample)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            event = self._decoder.decode(sample.payload.to_bytes())
+        except msgspec.DecodeError as exc:
+            log.warning("dropped a malformed event on %s: %s", self.topic.name, exc)
+            return
+        try:
+            self._callback(event)
+        except Exception:
+            log.exception("subscriber of %s raised", self.topic.name)
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+    def __enter__(self) -> Subscription:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class Bus:
+    """One Zenoh session with typed helpers. Use as a context manager or call `open`/`close`."""
+
+    def __init__(self, config: BusConfig, *, mode: str | None = None, workers: int = 4) -> None:
+        self.config = config
+        self.mode = mode or config.mode
+        self._workers = workers
+        self._session: zenoh.Session | None = None
+        self._executor: ThreadPoolExecutor | None = None
+        self._publishers: dict[str, zenoh.Publisher] = {}
+        self._lock = threading.Lock()
+
+    # lifecycle -----------------------------------------------------------------------------
+    def open(self) -> Bus:
+        try:
+            self._session = zenoh.open(zenoh_config(self.config, self.mode))
+        except zenoh.ZError as exc:
+            raise Unavailable(
+                f"cannot open a Zenoh {self.mode} session on {self.config.router_endpoint}: {exc}",
+                endpoint=self.config.router_endpoint,
+            ) from exc
+        self._executor = ThreadPoolExecutor(self._workers, thread_name_prefix="logos-handler")
+        return self
+
+    def close(self) -> None:
+        if self._session is None:
+            return
+        for publisher in self._publishers.values():
+            publisher.undeclare()
+        self._publishers.clear()
+        self._session.close()
+        self._session = None
+        if self._executor is not None:
+            self._executor.shutdown(wait=False, cancel_futures=True)
+            self._executor = None
+
+    def __enter__(self) -> Bus:
+        return self.open()
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def session(self) -> zenoh.Session:
+        if self._session is None:
+            raise RuntimeError("the bus is not open")
+        return self._session
+
+    @property
+    def executor(self) -> ThreadPoolExecutor:
+        if self._executor is None:
+            raise RuntimeError("the bus is not open")
+        return self._executor
+
+    # queries -------------------------------------------------------------------------------
+    def serve(self, endpoint: Endpoint[ReqT, RepT], handler: Callable[[ReqT], RepT | Error]) -> Server:
+        """Answer `endpoint` with `handler`; the handler may raise a `LogosError` to reply an error."""
+        return Server(self, endpoint, handler)
+
+    def call(self, endpoint: Endpoint[ReqT, RepT], request: ReqT, *, timeout: float | None = None) -> RepT:
+        """Send `request` and return the typed reply, or raise the matching `LogosError`."""
+        timeout = self.config.call_timeout_s if timeout is None else timeout
+        key = keys.query_key(endpoint.service, endpoint.verb)
+        started = time.monotonic()
+        replies = self.session.get(
+            key,
+            payload=encode(request),
+            attachment=_VERSION,
+            timeout=timeout,
+            consolidation=zenoh.ConsolidationMode.NONE,
+        )
+        for reply in replies:
+            ok = reply.ok
+            if ok is None:
+                text = reply.err.payload.to_string()
+                if "timeout" in text.lower():
+                    raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
+                                  service=endpoint.service, timeout_s=timeout)
+                raise InternalError(f"{endpoint.service}/{endpoint.verb} failed: {text}", service=endpoint.service)
+            try:
+                result = decoder_for(endpoint.reply | Error).decode(ok.payload.to_bytes())
+            except msgspec.DecodeError as exc:
+                raise InternalError(f"undecodable reply from {key}: {exc}", service=endpoint.service) from exc
+            if isinstance(result, Error):
+                raise_error(result)
+            return result
+        if time.monotonic() - started >= timeout:
+            raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
+                          service=endpoint.service, timeout_s=timeout)
+        if not self.alive(endpoint.service):
+            raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
+        raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb}", service=endpoint.service)
+
+    # pub/sub -------------------------------------------------------------------------------
+    def publish(self, topic: Topic[ReqT], event: ReqT) -> None:
+        key = keys.event_key(topic.name)
+        with self._lock:
+            publisher = self._publishers.get(key)
+            if publisher is None:
+                publisher = self._publishers[key] = self.session.declare_publisher(key)
+        publisher.put(encode(event))
+
+    def subscribe(self, topic: Topic[ReqT], callback: Callable[[ReqT], None]) -> Subscription:
+        return Subscription(self, topic, callback)
+
+    # presence ------------------------------------------------------------------------------
+    def declare_presence(self, service: str, instance: str) -> zenoh.LivelinessToken:
+        """A liveliness token that exists while this session does."""
+        return self.session.liveliness().declare_token(keys.alive_key(service, instance))
+
+    def present(self, service: str | None = None, *, timeout: float = 1.0) -> list[tuple[str, str]]:
+        """(service, instance) pairs whose liveliness tokens are alive now."""
+        found = []
+        for reply in self.session.liveliness().get(keys.alive_pattern(service), timeout=timeout):
+            if reply.ok is not None:
+                found.append(keys.parse_alive_key(str(reply.ok.key_expr)))
+        return sorted(found)
+
+    def alive(self, service: str) -> bool:
+        return bool(self.present(service))
+
+    def wait_for(self, service: str, timeout: float) -> bool:
+        """Wait until `service` is present; False if it did not appear in time."""
+        deadline = time.monotonic() + timeout
+        while True:
+            if self.alive(service):
+                return True
+            if time.monotonic() >= deadline:
+                return False
+            time.sleep(0.05)

@@ -1,0 +1,337 @@
+"""Messages of the physical world: scene descriptions, plan steps, observations and step outcomes.
+
+Everything here is a frozen msgspec Struct and crosses the bus as is. Geometry is in metres, world
+frame, z up; quaternions are ``(w, x, y, z)``; box sizes are *full* extents. Typed failures form a
+tagged union (``Failure``, tag field ``kind``) so a caller can branch on what went wrong.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Union
+
+import msgspec
+
+from logos_shared.facts import Fact
+
+Positive = Annotated[float, msgspec.Meta(gt=0)]
+NonNegative = Annotated[float, msgspec.Meta(ge=0)]
+Unit = Annotated[float, msgspec.Meta(ge=0, le=1)]
+Name = Annotated[str, msgspec.Meta(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+Size3 = tuple[Positive, Positive, Positive]
+Rgba = tuple[Unit, Unit, Unit, Unit]
+Friction = tuple[NonNegative, NonNegative, NonNegative]
+
+#: The pose name used in ``arm_at(gripper, elsewhere)`` when the tool point is at no known place.
+ELSEWHERE = "elsewhere"
+#: The name of the gripper's home pose.
+HOME = "home"
+
+IDENTITY: Quat = (1.0, 0.0, 0.0, 0.0)
+
+
+# --------------------------------------------------------------------------------------------- scene
+
+
+class SceneStruct(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Base of every part of a scene description."""
+
+
+class Pose(SceneStruct):
+    """A position and an orientation (unit quaternion, w first)."""
+
+    position: Vec3
+    quaternion: Quat = IDENTITY
+
+
+class TableSpec(SceneStruct):
+    """The static table; ``pose`` is the centre of its box, so its top is at z + size[2] / 2."""
+
+    name: Name = "table"
+    size: Size3 = (0.8, 0.8, 0.05)
+    pose: Pose = Pose((0.0, 0.0, 0.375))
+    rgba: Rgba = (0.55, 0.42, 0.3, 1.0)
+    friction: Friction = (1.0, 0.005, 0.0001)
+
+    @property
+    def top_z(self) -> float:
+        return self.pose.position[2] + self.size[2] / 2
+
+
+class BlockSpec(SceneStruct):
+    """A free rigid box that can be pushed, grasped and dropped."""
+
+    name: Name
+    pose: Pose
+    size: Size3 = (0.04, 0.04, 0.04)
+    rgba: Rgba = (0.8, 0.1, 0.1, 1.0)
+    mass: Positive = 0.05
+    #: sliding, torsional, rolling; the block's values govern all of its contacts.
+    friction: Friction = (1.5, 0.01, 0.0001)
+
+
+class BinSpec(SceneStruct):
+    """An open-top container of five boxes; ``pose`` is the centre of its floor's underside."""
+
+    name: Name
+    pose: Pose
+    size: Size3 = (0.16, 0.16, 0.07)
+    wall: Positive = 0.01
+    rgba: Rgba = (0.25, 0.3, 0.75, 1.0)
+
+    @property
+    def rim_z(self) -> float:
+        return self.pose.position[2] + self.size[2]
+
+    @property
+    def floor_top_z(self) -> float:
+        return self.pose.position[2] + self.wall
+
+    @property
+    def inner_half_extents(self) -> tuple[float, float]:
+        return (self.size[0] / 2 - self.wall, self.size[1] / 2 - self.wall)
+
+
+class ObstacleSpec(SceneStruct):
+    """A static box; ``pose`` is its centre."""
+
+    name: Name
+    pose: Pose
+    size: Size3
+    rgba: Rgba = (0.45, 0.45, 0.45, 1.0)
+
+
+class GripperSpec(SceneStruct):
+    """A Cartesian gantry (slide joints x, y, z) carrying a two-finger parallel gripper.
+
+    Positions are of the *tool point*, midway between the finger pads at their centre height.
+    ``reach_min``/``reach_max`` are the joint ranges, in world coordinates.
+    """
+
+    name: Name = "gripper"
+    home: Vec3 = (0.0, -0.25, 0.7)
+    reach_min: Vec3 = (-0.35, -0.35, 0.415)
+    reach_max: Vec3 = (0.35, 0.35, 0.9)
+    #: force limit of each finger actuator, newtons.
+    grip_force: Positive = 5.0
+    finger_friction: Friction = (1.5, 0.01, 0.0001)
+    #: opening of each finger from the centre line when open, metres.
+    finger_open: Positive = 0.04
+    max_speed: Positive = 0.3
+    #: tool height above the table top when moving over blocks and when lifting one.
+    carry_height: Positive = 0.12
+    #: tool height above the table top of the high waypoint of MoveToPlaceViaWaypoint.
+    waypoint_height: Positive = 0.35
+    #: tool height above a bin's rim when placing into it.
+    place_clearance: Positive = 0.05
+
+
+class CameraSpec(SceneStruct):
+    """An optional fixed camera looking at a point."""
+
+    name: Name = "camera"
+    position: Vec3 = (0.0, -1.1, 1.2)
+    look_at: Vec3 = (0.0, 0.0, 0.4)
+    fovy: Positive = 45.0
+    width: Annotated[int, msgspec.Meta(gt=0)] = 320
+    height: Annotated[int, msgspec.Meta(gt=0)] = 240
+
+
+class PhysicsSpec(SceneStruct):
+    """Simulator options; the defaults are the ones friction grasps were tuned with."""
+
+    timestep: Positive = 0.002
+    #: physics steps between two controller updates.
+    control_every: Annotated[int, msgspec.Meta(ge=1)] = 10
+    impratio: Positive = 10.0
+    gravity: Vec3 = (0.0, 0.0, -9.81)
+
+
+class SceneSpec(SceneStruct):
+    """Everything needed to build the simulated world."""
+
+    table: TableSpec = TableSpec()
+    blocks: tuple[BlockSpec, ...] = ()
+    bins: tuple[BinSpec, ...] = ()
+    obstacles: tuple[ObstacleSpec, ...] = ()
+    gripper: GripperSpec = GripperSpec()
+    physics: PhysicsSpec = PhysicsSpec()
+    camera: CameraSpec | None = None
+
+    def __post_init__(self) -> None:
+        names = [self.table.name, self.gripper.name, HOME, ELSEWHERE]
+        names += [b.name for b in self.blocks] + [b.name for b in self.bins]
+        names += [o.name for o in self.obstacles]
+        if self.camera is not None:
+            names.append(self.camera.name)
+        seen: set[str] = set()
+        for name in names:
+            if name in seen:
+                raise ValueError(f"entity name {name!r} is used twice (or is reserved)")
+            seen.add(name)
+        lo, hi = self.gripper.reach_min, self.gripper.reach_max
+        if any(a >= b for a, b in zip(lo, hi)):
+            raise ValueError("gripper reach_min must be below reach_max on every axis")
+        if any(not (a <= h <= b) for a, h, b in zip(lo, self.gripper.home, hi)):
+            raise ValueError("gripper home must be within reach")
+        for b in self.bins:
+            if 2 * b.wall >= min(b.size[0], b.size[1]) or b.wall >= b.size[2]:
+                raise ValueError(f"bin {b.name!r}: walls too thick for its size")
+
+    def entity_types(self) -> dict[str, str]:
+        """Entity name -> type name of the fixed vocabulary."""
+        types = {self.gripper.name: "Gripper", self.table.name: "Surface", HOME: "Pose"}
+        types.update({b.name: "Block" for b in self.blocks})
+        types.update({b.name: "Bin" for b in self.bins})
+        types.update({o.name: "Obstacle" for o in self.obstacles})
+        if self.camera is not None:
+            types[self.camera.name] = "Camera"
+        return types
+
+
+def default_scene(*, obstacles: tuple[ObstacleSpec, ...] = ()) -> SceneSpec:
+    """The pick-and-place scene: three 4 cm, 50 g blocks and a bin on a 0.8 m table."""
+    top = TableSpec().top_z
+    z = top + 0.02
+
+    def block(name: str, x: float, y: float, rgba: Rgba) -> BlockSpec:
+        return BlockSpec(name=name, pose=Pose((x, y, z)), rgba=rgba)
+
+    return SceneSpec(
+        blocks=(
+            block("red_block", -0.15, 0.05, (0.85, 0.1, 0.1, 1.0)),
+            block("blue_block", -0.15, -0.10, (0.1, 0.2, 0.85, 1.0)),
+            block("green_block", -0.05, 0.20, (0.1, 0.7, 0.2, 1.0)),
+        ),
+        bins=(BinSpec(name="target_bin", pose=Pose((0.18, 0.05, top))),),
+        obstacles=obstacles,
+    )
+
+
+# --------------------------------------------------------------------------------------------- steps
+
+
+class Step(msgspec.Struct, frozen=True):
+    """A grounded process step: schema name and its arguments in the schema's parameter order."""
+
+    schema: str
+    args: tuple[str, ...]
+    step_id: str = ""
+
+    def __str__(self) -> str:
+        return f"{self.schema}({', '.join(self.args)})"
+
+
+class BodyPose(msgspec.Struct, frozen=True):
+    position: Vec3
+    quaternion: Quat
+
+
+class ObservedState(msgspec.Struct, frozen=True):
+    """What the world looks like at one instant, with the facts derived from geometry."""
+
+    time: float
+    facts: tuple[Fact, ...]
+    poses: dict[str, BodyPose]
+    #: distance between the finger pads' inner faces, metres.
+    gripper_opening: float
+    #: touching pairs of entity names (sorted, each pair once); gripper parts count as the gripper.
+    contacts: tuple[tuple[str, str], ...]
+    tool_position: Vec3
+
+    def holds(self, fact: Fact | str) -> bool:
+        if isinstance(fact, str):
+            fact = Fact.parse(fact)
+        return fact in self.facts
+
+
+# ------------------------------------------------------------------------------------------ failures
+
+
+class Failure(msgspec.Struct, frozen=True, tag_field="kind"):
+    """Base of the typed step failures."""
+
+    def describe(self) -> str:
+        fields = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.__struct_fields__)
+        return f"{type(self).__name__}({fields})"
+
+
+class Collision(Failure, tag="collision"):
+    with_body: str
+    at_time: float
+    position: Vec3
+
+
+class GraspFailed(Failure, tag="grasp_failed"):
+    reason: str
+
+
+class ObjectDropped(Failure, tag="object_dropped"):
+    body: str
+    at_time: float
+    position: Vec3
+
+
+class Unreachable(Failure, tag="unreachable"):
+    target: str
+    position: Vec3
+    #: (min, max) per axis x, y, z.
+    limits: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+
+
+class StepTimeout(Failure, tag="timeout"):
+    after_s: float
+
+
+class UnknownEntity(Failure, tag="unknown_entity"):
+    name: str
+
+
+class InvalidStep(Failure, tag="invalid_step"):
+    reason: str
+
+
+AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, StepTimeout, UnknownEntity, InvalidStep]
+
+
+class StepOutcome(msgspec.Struct, frozen=True):
+    step: Step
+    success: bool
+    failure: AnyFailure | None
+    observed: ObservedState
+    #: simulated seconds the step took.
+    sim_duration: float
+
+
+class RolloutResult(msgspec.Struct, frozen=True):
+    """A plan run on a copy of the world; stops at the first failed step."""
+
+    outcomes: tuple[StepOutcome, ...]
+    success: bool
+    first_failure_index: int | None = None
+    rollout_id: str = ""
+
+
+# -------------------------------------------------------------------------------------- encoding
+
+_encoder = msgspec.msgpack.Encoder()
+scene_decoder = msgspec.msgpack.Decoder(SceneSpec)
+step_decoder = msgspec.msgpack.Decoder(Step)
+observed_decoder = msgspec.msgpack.Decoder(ObservedState)
+outcome_decoder = msgspec.msgpack.Decoder(StepOutcome)
+rollout_decoder = msgspec.msgpack.Decoder(RolloutResult)
+failure_decoder = msgspec.msgpack.Decoder(AnyFailure)
+
+
+def encode(message: msgspec.Struct) -> bytes:
+    """MessagePack bytes of any message of this module."""
+    return _encoder.encode(message)
+
+
+def validated(scene: SceneSpec) -> SceneSpec:
+    """The scene after checking the constraints a decoder checks (constructors do not check them).
+
+    Raises ``msgspec.ValidationError`` (a ValueError) on a non-positive size or mass, a bad name, ...
+    """
+    return msgspec.convert(msgspec.to_builtins(scene), SceneSpec)

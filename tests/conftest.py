@@ -1,0 +1,111 @@
+"""Fixtures that start the real stack pieces (Neo4j launcher, Zenoh router) in separate processes."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from logos_apollo.supervisor import Component, start_neo4j, start_router, stop_pid
+from logos_shared.bus import Bus
+from logos_shared.config import Config, load_config
+
+TESTS = Path(__file__).resolve().parent
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.fixture(scope="session")
+def stack_env(tmp_path_factory) -> dict[str, str]:
+    """Environment for every process of the test stack: a private home and private ports."""
+    home = tmp_path_factory.mktemp("logos-home")
+    env = {
+        "LOGOS_HOME": str(home),
+        "LOGOS_ZENOH_ENDPOINT": f"tcp/127.0.0.1:{free_port()}",
+        "LOGOS_NEO4J_PORT": str(free_port()),
+        "LOGOS_NEO4J_HEAP": "384m",
+    }
+    saved = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
+    yield env
+    for key, value in saved.items():
+        if value is None:
+            os.environ.pop(key, None)
+        else:
+            os.environ[key] = value
+
+
+@pytest.fixture(scope="session")
+def config(stack_env) -> Config:
+    return load_config()
+
+
+@pytest.fixture(scope="session")
+def router(config) -> Component:
+    comp = start_router(config, config.home_path / "logs" / "router.log")
+    yield comp
+    stop_pid(comp.pid, comp.marker)
+
+
+@pytest.fixture(scope="session")
+def neo4j_server(config) -> Component:
+    comp = start_neo4j(config, config.home_path / "logs" / "neo4j.log")
+    yield comp
+    stop_pid(comp.pid, comp.marker)
+
+
+@pytest.fixture()
+def bus(config, router) -> Bus:
+    with Bus(config.bus) as b:
+        yield b
+
+
+class ServiceProcess:
+    """A service started as its own OS process, stopped with SIGTERM at the end of the test."""
+
+    def __init__(self, args: list[str], log: Path) -> None:
+        self.log = log
+        log.parent.mkdir(parents=True, exist_ok=True)
+        self._out = open(log, "ab")
+        self.proc = subprocess.Popen([sys.executable, *args], stdout=self._out, stderr=subprocess.STDOUT)
+
+    def stop(self) -> int:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(20)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._out.close()
+        return self.proc.returncode
+
+
+@pytest.fixture()
+def spawn(config, router):
+    """Start service processes (``spawn(args, service_name)``), waiting until each is present."""
+    started: list[ServiceProcess] = []
+
+    def _spawn(args: list[str], service: str, timeout: float = 60.0) -> ServiceProcess:
+        proc = ServiceProcess(args, config.home_path / "logs" / f"{service}-{len(started)}.log")
+        started.append(proc)
+        with Bus(config.bus) as probe:
+            deadline = time.monotonic() + timeout
+            while not probe.alive(service):
+                assert proc.proc.poll() is None, f"{service} exited:\n{proc.log.read_text()}"
+                assert time.monotonic() < deadline, f"{service} not present after {timeout} s"
+                time.sleep(0.05)
+        return proc
+
+    yield _spawn
+    for proc in reversed(started):
+        proc.stop()

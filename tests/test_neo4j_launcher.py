@@ -1,0 +1,74 @@
+"""The Neo4j launcher runs the real engine: Bolt writes, auth, clean SIGTERM, durable data."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+from pathlib import Path
+
+import neo4j
+import pytest
+
+from logos_apollo.supervisor import is_running, start_neo4j
+from logos_shared.config import load_config
+
+from conftest import free_port
+
+
+@pytest.fixture()
+def private_neo4j(tmp_path, monkeypatch):
+    monkeypatch.setenv("LOGOS_HOME", str(tmp_path))
+    monkeypatch.setenv("LOGOS_NEO4J_PORT", str(free_port()))
+    return load_config()
+
+
+LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
+
+
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses (kernel hex form) of the TCP sockets listening on `port`."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            fields = line.split()
+            address, _, port_hex = fields[1].partition(":")
+            if fields[3] == "0A" and int(port_hex, 16) == port:
+                found.add(address)
+    return found
+
+
+def _stop(comp) -> None:
+    os.kill(comp.pid, signal.SIGTERM)
+    deadline = time.monotonic() + 60
+    while is_running(comp.pid, comp.marker):
+        assert time.monotonic() < deadline, "neo4j did not stop on SIGTERM"
+        time.sleep(0.2)
+
+
+def test_write_stop_restart_keeps_data(private_neo4j):
+    config = private_neo4j
+    log = Path(config.home) / "neo4j.log"
+    comp = start_neo4j(config, log)
+    try:
+        addresses = listening_addresses(config.neo4j.port)
+        assert addresses and addresses <= LOOPBACK, addresses
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            driver.execute_query("CREATE (:Probe {uuid: $uuid, n: $n})", uuid="p-1", n=42)
+    finally:
+        _stop(comp)
+    assert "neo4j stopped" in log.read_text()
+    assert not (config.neo4j_data / "ready").exists()
+
+    comp = start_neo4j(config, log)
+    try:
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            records, _, _ = driver.execute_query("MATCH (p:Probe {uuid: $uuid}) RETURN p.n AS n", uuid="p-1")
+            assert [r["n"] for r in records] == [42]
+            with pytest.raises(neo4j.exceptions.AuthError):
+                with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=("neo4j", "wrong")) as bad:
+                    bad.verify_connectivity()
+    finally:
+        _stop(comp)
+    secret = config.neo4j_data / "auth" / "password"
+    assert oct(secret.stat().st_mode & 0o777) == "0o600"
