@@ -267,12 +267,21 @@ class Bus:
 
     # pub/sub -------------------------------------------------------------------------------
     def publish(self, topic: Topic[ReqT], event: ReqT) -> None:
-        key = keys.event_key(topic.name)
+        publisher = self._publishers.get(topic.name)
+        if publisher is None:
+            publisher = self._declare_publisher(topic)
+        publisher.put(_ENCODER.encode(event))
+
+    def _declare_publisher(self, topic: Topic) -> zenoh.Publisher:
         with self._lock:
-            publisher = self._publishers.get(key)
+            publisher = self._publishers.get(topic.name)
             if publisher is None:
-                publisher = self._publishers[key] = self.session.declare_publisher(key)
-        publisher.put(encode(event))
+                # events carry progress and graph changes: block rather than drop when queues fill
+                publisher = self.session.declare_publisher(
+                    keys.event_key(topic.name), congestion_control=zenoh.CongestionControl.BLOCK
+                )
+                self._publishers[topic.name] = publisher
+            return publisher
 
     def subscribe(self, topic: Topic[ReqT], callback: Callable[[ReqT], None]) -> Subscription:
         return Subscription(self, topic, callback)

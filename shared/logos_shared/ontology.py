@@ -224,7 +224,7 @@ def _literal(value: object, datatype: URIRef | None) -> Literal:
         return Literal(value, datatype=XSD.double)
     if isinstance(value, str):
         if datatype in (XSD.dateTime, XSD.date):
-            return Literal(value, datatype=datatype)
+            return Literal(value, datatype=datatype, normalize=False)  # keep the text as written
         return Literal(value)  # a simple literal is an xsd:string (RDF 1.1)
     return Literal(str(value))
 

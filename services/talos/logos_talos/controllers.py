@@ -18,7 +18,6 @@ import numpy as np
 from logos_shared.facts import Fact
 from logos_shared.world import (
     ELSEWHERE,
-    HOME,
     AnyFailure,
     Collision,
     GraspFailed,
@@ -119,41 +118,30 @@ class Runner:
         self.t0 = float(data.time)
         self.deadline = self.t0 + budget
         self.g = layout.scene.gripper
-        self._bad = np.zeros((len(layout.entity_names),) * 2, dtype=bool)
-        self._guard = Guard()
-        self._grip_offset: np.ndarray | None = None
-        self._lost_since: float | None = None
         # Start from the offset the servos already hold (a settled arm under load keeps it).
         self._bias = np.clip(data.ctrl[layout.arm_ctrl] + layout.home - layout.tool(data), -BIAS_LIMIT, BIAS_LIMIT)
         self._hold = layout.tool(data)
+        self.guard(Guard())
 
     # ---- monitors
 
     def guard(self, guard: Guard) -> None:
+        """Set the monitors for the next motions."""
         lay = self.layout
-        moving = {lay.gripper}
-        if guard.held is not None:
-            moving.add(lay.blocks[guard.held].entity)
-        n = len(lay.entity_names)
-        bad = np.zeros((n, n), dtype=bool)
-        for m in moving:
-            bad[m, :] = True
-            bad[:, m] = True
-        for m in moving:
-            bad[m, m] = False
-        if len(moving) == 2:
-            a, b = moving
-            bad[a, b] = bad[b, a] = False
-        for pair in guard.allowed:
-            a, b = tuple(pair) if len(pair) == 2 else (next(iter(pair)),) * 2
+        moving = [lay.gripper] + ([lay.blocks[guard.held].entity] if guard.held is not None else [])
+        bad = np.zeros((len(lay.entity_names),) * 2, dtype=bool)
+        bad[moving, :] = True
+        bad[:, moving] = True
+        for a in moving:  # the gripper's own parts, and the gripper with the block it carries
+            for b in moving:
+                bad[a, b] = False
+        for a, b in guard.allowed:
             bad[a, b] = bad[b, a] = False
         self._bad = bad
+        self._moving = set(moving)
         self._guard = guard
-        if guard.held is not None:
-            self._grip_offset = lay.block_pos(self.data, guard.held) - lay.tool(self.data)
-        else:
-            self._grip_offset = None
-        self._lost_since = None
+        self._grip_offset = None if guard.held is None else lay.block_pos(self.data, guard.held) - lay.tool(self.data)
+        self._lost: tuple[float, np.ndarray] | None = None
 
     def _check(self) -> Contacts:
         d, lay = self.data, self.layout
@@ -163,25 +151,22 @@ class Runner:
             if hits.any():
                 i = int(np.argmax(hits))
                 a, b = contacts.entities[i]
-                moving = {lay.gripper} | ({lay.blocks[self._guard.held].entity} if self._guard.held else set())
-                other = b if a in moving else a
+                other = b if a in self._moving else a
                 self.stop()
                 raise StepFailed(Collision(lay.entity_names[other], float(d.time), _vec(contacts.positions[i])))
         held = self._guard.held
         if held is not None:
             info = lay.blocks[held]
             pos = lay.block_pos(d, held)
-            left = contacts.touching(lay.pads[0], info.geom)
-            right = contacts.touching(lay.pads[1], info.geom)
-            if left and right:
-                self._lost_since = None
-            elif self._lost_since is None:
-                self._lost_since = float(d.time)
+            if contacts.touching(lay.pads[0], info.geom) and contacts.touching(lay.pads[1], info.geom):
+                self._lost = None
+            elif self._lost is None:
+                self._lost = (float(d.time), pos)
             far = np.linalg.norm(pos - lay.tool(d) - self._grip_offset) > DROP_DISTANCE
-            if far or (self._lost_since is not None and d.time - self._lost_since >= DROP_GRACE):
+            if far or (self._lost is not None and d.time - self._lost[0] >= DROP_GRACE):
+                at, where = self._lost if self._lost is not None else (float(d.time), pos)
                 self.stop()
-                at = self._lost_since if self._lost_since is not None else float(d.time)
-                raise StepFailed(ObjectDropped(held, at, _vec(pos)))
+                raise StepFailed(ObjectDropped(held, at, _vec(where)))
         if d.time > self.deadline:
             self.stop()
             raise StepFailed(StepTimeout(round(float(d.time) - self.t0, 6)))
@@ -192,6 +177,15 @@ class Runner:
         if self.tick is not None:
             self.tick(self.data)
         return self._check()
+
+    def coast(self, block: str, max_s: float = 1.0) -> None:
+        """Let a dropped block come to rest (no monitors), the arm holding still."""
+        lay, d = self.layout, self.data
+        t_end, t_min = float(d.time) + max_s, float(d.time) + 0.1
+        while d.time < t_end and (d.time < t_min or lay.block_speed(d, block) > 0.005):
+            mujoco.mj_step(self.model, d, nstep=self.period)
+            if self.tick is not None:
+                self.tick(d)
 
     def stop(self) -> None:
         """Hold the arm where it is (used when a monitor fires)."""
@@ -314,8 +308,7 @@ def _grasp(run: Runner, step: Step) -> None:
     held = _held(lay, d)
     if held:
         raise StepFailed(InvalidStep(f"gripper is already holding {held[0]}"))
-    if np.linalg.norm(lay.tool(d) - lay.block_pos(d, block)) > ARM_AT_TOLERANCE:
-        raise StepFailed(InvalidStep(f"the gripper is not at {block}'s grasp pose"))
+    # The fingers close wherever the tool is: if the block is not between them, physics says so.
     surface_e = lay.entity[surface]
     allowed = {_pair(lay.gripper, info.entity), _pair(info.entity, surface_e)}
     run.guard(Guard(allowed=allowed))
@@ -373,7 +366,7 @@ def _release(run: Runner, step: Step) -> None:
     info = lay.blocks[block]
     if block not in _held(lay, d):
         raise StepFailed(InvalidStep(f"the gripper is not holding {block}"))
-    if not lay.inside_bin(np.array([*lay.block_pos(d, block)[:2], binfo.centre[2] + 0.5 * binfo.spec.size[2]]), bin_name):
+    if not lay.inside_bin(lay.block_pos(d, block), bin_name, check_height=False):
         raise StepFailed(InvalidStep(f"{block} is not over {bin_name}"))
     in_bin = {i.entity for n, i in lay.blocks.items() if n != block and lay.inside_bin(lay.block_pos(d, n), bin_name)}
     allowed = {_pair(info.entity, binfo.entity)} | {_pair(info.entity, e) for e in in_bin}
@@ -390,11 +383,8 @@ def _release(run: Runner, step: Step) -> None:
     run.wait(RELEASE_SETTLE_TIME, until=lambda: d.time - t_open > 0.2 and lay.block_speed(d, block) < 0.005)
     run.move(binfo.approach, speed=run.g.max_speed / 2)
     run.wait(0.1)
-    state_pos = lay.block_pos(d, block)
-    mujoco.mj_forward(lay.model, d)
-    facts = observe(lay, d).facts
-    if Fact("in", (block, bin_name)) not in facts:
-        raise StepFailed(ObjectDropped(block, float(d.time), _vec(state_pos)))
+    if Fact("in", (block, bin_name)) not in observe(lay, d).facts:  # bounced out, or landed on a wall
+        raise StepFailed(ObjectDropped(block, float(d.time), _vec(lay.block_pos(d, block))))
 
 
 def _move_to_home(run: Runner, step: Step) -> None:
@@ -430,6 +420,8 @@ def run_step(layout: Layout, data: mujoco.MjData, step: Step, tick: Tick | None 
             CONTROLLERS[step.schema](run, step)
         except StepFailed as exc:
             failure = exc.failure
+            if isinstance(failure, ObjectDropped):
+                run.coast(failure.body)
     observed = observe(layout, data)
     return StepOutcome(
         step=step, success=failure is None, failure=failure, observed=observed,

@@ -155,12 +155,13 @@ class Layout:
             return self.block_pos(data, name)
         return None
 
-    def inside_bin(self, pos: np.ndarray, bin_name: str) -> bool:
-        """Centre inside the bin's inner footprint and below its rim."""
+    def inside_bin(self, pos: np.ndarray, bin_name: str, *, check_height: bool = True) -> bool:
+        """Point inside the bin's inner footprint and (with ``check_height``) below its rim."""
         info = self.bins[bin_name]
         local = info.rot.T @ (pos - info.centre)
         hx, hy = info.spec.inner_half_extents
-        return bool(abs(local[0]) < hx and abs(local[1]) < hy and 0.0 < local[2] < info.spec.size[2])
+        inside = abs(local[0]) < hx and abs(local[1]) < hy
+        return bool(inside and (not check_height or 0.0 < local[2] < info.spec.size[2]))
 
 
 class Contacts:

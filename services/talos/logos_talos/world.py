@@ -9,6 +9,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -16,8 +17,10 @@ import numpy as np
 from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome, default_scene, validated
 from logos_talos.controllers import Tick, run_step
 from logos_talos.model import build_model
-from logos_talos.recording import Recorder
 from logos_talos.sensing import Layout, observe
+
+if TYPE_CHECKING:
+    from logos_talos.recording import Recorder
 
 #: what a snapshot holds: everything that determines the future of the simulation.
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION

@@ -11,6 +11,7 @@ from logos_shared.world import (
     GraspFailed,
     InvalidStep,
     ObjectDropped,
+    StepTimeout,
     Pose,
     Step,
     UnknownEntity,
@@ -103,7 +104,6 @@ def test_a_block_beyond_reach_is_unreachable_before_moving():
         (Step("Grasp", ("gripper", "purple_block", "table")), UnknownEntity, "purple_block"),
         (Step("Grasp", ("gripper", "target_bin", "table")), InvalidStep, "expected a Block"),
         (Step("MoveToPreGrasp", ("table", "home", "red_block")), InvalidStep, "expected a Gripper"),
-        (Step("Grasp", ("gripper", "red_block", "table")), InvalidStep, "not at red_block"),
         (Step("MoveToPlace", ("gripper", "red_block", "home", "target_bin")), InvalidStep, "not holding"),
         (Step("Release", ("gripper", "red_block", "target_bin")), InvalidStep, "not holding"),
     ],
@@ -142,3 +142,28 @@ def test_a_second_block_goes_into_the_bin_on_the_first():
     final = result.outcomes[-1].observed
     assert {Fact("in", ("red_block", "target_bin")), Fact("in", ("blue_block", "target_bin"))} <= set(final.facts)
     assert np.linalg.norm(np.array(final.poses["blue_block"].position) - final.poses["red_block"].position) > 0.03
+
+
+def test_closing_on_nothing_is_a_failed_grasp_and_the_fingers_reopen():
+    world = World()  # the gripper is at home, far from the block
+    outcome = world.execute(Step("Grasp", ("gripper", "red_block", "table")))
+    assert isinstance(outcome.failure, GraspFailed)
+    assert "closed without red_block" in outcome.failure.reason
+    assert outcome.observed.gripper_opening > 0.07
+    assert Fact("gripper_empty", ("gripper",)) in outcome.observed.facts
+
+
+def test_a_jammed_arm_times_out():
+    world = World()
+    assert world.execute(pick_and_place()[0]).success
+    carriage = world.model.body("gripper").id
+
+    def jam(data):  # an external force the servos cannot beat within their integral bound
+        data.xfrc_applied[carriage, 0] = -60.0
+
+    outcome = world.execute(Step("MoveToHome", ("gripper",)), tick=jam)
+    assert isinstance(outcome.failure, StepTimeout), outcome.failure
+    assert outcome.failure.after_s >= 8.0
+    world.data.xfrc_applied[carriage] = 0.0
+    home = world.execute(Step("MoveToHome", ("gripper",)))
+    assert home.success and Fact("arm_at", ("gripper", "home")) in home.observed.facts
