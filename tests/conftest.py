@@ -90,6 +90,28 @@ class ServiceProcess:
         return self.proc.returncode
 
 
+def _wait_present(config, service: str, proc: "ServiceProcess", timeout: float = 90.0) -> None:
+    with Bus(config.bus) as probe:
+        deadline = time.monotonic() + timeout
+        while not probe.alive(service):
+            assert proc.proc.poll() is None, f"{service} exited:\n{proc.log.read_text()}"
+            assert time.monotonic() < deadline, f"{service} not present after {timeout} s"
+            time.sleep(0.05)
+
+
+@pytest.fixture(scope="session")
+def hcg_services(config, router, neo4j_server):
+    """validator and hcg-store as separate processes on the real Neo4j and Milvus Lite."""
+    started = {}
+    for service, module in (("validator", "logos_validator.node"), ("hcg-store", "logos_hcg_store.node")):
+        proc = ServiceProcess(["-m", module], config.home_path / "logs" / f"{service}.log")
+        started[service] = proc
+        _wait_present(config, service, proc)
+    yield started
+    for proc in reversed(list(started.values())):
+        proc.stop()
+
+
 @pytest.fixture()
 def spawn(config, router):
     """Start service processes (``spawn(args, service_name)``), waiting until each is present."""
@@ -98,12 +120,7 @@ def spawn(config, router):
     def _spawn(args: list[str], service: str, timeout: float = 60.0) -> ServiceProcess:
         proc = ServiceProcess(args, config.home_path / "logs" / f"{service}-{len(started)}.log")
         started.append(proc)
-        with Bus(config.bus) as probe:
-            deadline = time.monotonic() + timeout
-            while not probe.alive(service):
-                assert proc.proc.poll() is None, f"{service} exited:\n{proc.log.read_text()}"
-                assert time.monotonic() < deadline, f"{service} not present after {timeout} s"
-                time.sleep(0.05)
+        _wait_present(config, service, proc, timeout)
         return proc
 
     yield _spawn

@@ -6,6 +6,7 @@ Ceilings measured in the same run, on the same model:
 - idle: raw `mujoco.mj_step` from the initial state with constant controls (nothing moving).
 
 Targets: simulate >= 20x real time, and within 3x of the replay ceiling.
+The three are interleaved repeat by repeat, so they share the machine's load; medians are reported.
 Writes bench-results/talos.json at the repository root.
 
 Usage: .venv/bin/python scripts/bench/talos.py [--repeats N]
@@ -29,18 +30,14 @@ from logos_talos.world import World
 PLAN = pick_and_place()
 
 
-def bench_simulate(world: World, repeats: int) -> tuple[list[float], float]:
-    rates = []
-    sim_s = 0.0
-    for _ in range(repeats):
-        t = time.perf_counter()
-        result = world.simulate(PLAN)
-        wall = time.perf_counter() - t
-        if not result.success:
-            raise SystemExit(f"the plan failed in simulation: {result.outcomes[-1].failure}")
-        sim_s = sum(o.sim_duration for o in result.outcomes)
-        rates.append(sim_s / wall)
-    return rates, sim_s
+def simulate_rate(world: World) -> tuple[float, float]:
+    t = time.perf_counter()
+    result = world.simulate(PLAN)
+    wall = time.perf_counter() - t
+    if not result.success:
+        raise SystemExit(f"the plan failed in simulation: {result.outcomes[-1].failure}")
+    sim_s = sum(o.sim_duration for o in result.outcomes)
+    return sim_s / wall, sim_s
 
 
 def record_controls(world: World) -> np.ndarray:
@@ -49,33 +46,24 @@ def record_controls(world: World) -> np.ndarray:
     return np.array(controls)
 
 
-def bench_replay(world: World, controls: np.ndarray, repeats: int) -> list[float]:
+def replay_rate(world: World, d: mujoco.MjData, controls: np.ndarray) -> float:
     m = world.model
-    d = mujoco.MjData(m)
     nstep = world.scene.physics.control_every
-    sim_s = len(controls) * nstep * m.opt.timestep
-    rates = []
-    for _ in range(repeats):
-        mujoco.mj_copyData(d, m, world.data)
-        t = time.perf_counter()
-        for c in controls:
-            d.ctrl[:] = c
-            mujoco.mj_step(m, d, nstep=nstep)
-        rates.append(sim_s / (time.perf_counter() - t))
-    return rates
+    mujoco.mj_copyData(d, m, world.data)
+    t = time.perf_counter()
+    for c in controls:
+        d.ctrl[:] = c
+        mujoco.mj_step(m, d, nstep=nstep)
+    return len(controls) * nstep * m.opt.timestep / (time.perf_counter() - t)
 
 
-def bench_idle(world: World, repeats: int, steps: int = 5000) -> list[float]:
+def idle_rate(world: World, d: mujoco.MjData, steps: int = 5000) -> float:
     m = world.model
-    d = mujoco.MjData(m)
-    rates = []
-    for _ in range(repeats):
-        mujoco.mj_copyData(d, m, world.data)
-        t = time.perf_counter()
-        for _ in range(steps // 10):
-            mujoco.mj_step(m, d, nstep=10)
-        rates.append(steps * m.opt.timestep / (time.perf_counter() - t))
-    return rates
+    mujoco.mj_copyData(d, m, world.data)
+    t = time.perf_counter()
+    for _ in range(steps // 10):
+        mujoco.mj_step(m, d, nstep=10)
+    return steps * m.opt.timestep / (time.perf_counter() - t)
 
 
 def main() -> None:
@@ -86,10 +74,16 @@ def main() -> None:
 
     world = World()
     world.simulate(PLAN)  # warm-up
-    sim_rates, sim_s = bench_simulate(world, args.repeats)
     controls = record_controls(world)
-    replay_rates = bench_replay(world, controls, args.repeats)
-    idle_rates = bench_idle(world, args.repeats)
+    scratch = mujoco.MjData(world.model)
+    # Interleaved, so that all three see the same load on a shared machine.
+    sim_rates, replay_rates, idle_rates, ratios = [], [], [], []
+    for _ in range(args.repeats):
+        rate, sim_s = simulate_rate(world)
+        sim_rates.append(rate)
+        replay_rates.append(replay_rate(world, scratch, controls))
+        idle_rates.append(idle_rate(world, scratch))
+        ratios.append(replay_rates[-1] / rate)
 
     simulate_rtf = statistics.median(sim_rates)
     replay_rtf = statistics.median(replay_rates)
@@ -106,6 +100,7 @@ def main() -> None:
         "raw_mj_step_replay_rtf_median": round(replay_rtf, 2),
         "raw_mj_step_idle_rtf_median": round(idle_rtf, 2),
         "ceiling_over_simulate": round(replay_rtf / simulate_rtf, 3),
+        "ceiling_over_simulate_per_repeat_median": round(statistics.median(ratios), 3),
         "idle_ceiling_over_simulate": round(idle_rtf / simulate_rtf, 3),
         "targets": {"simulate_rtf_min": 20.0, "ceiling_over_simulate_max": 3.0},
         "meets_targets": simulate_rtf >= 20.0 and replay_rtf / simulate_rtf <= 3.0,

@@ -128,7 +128,7 @@ class Server:
             return InternalError(f"{type(exc).__name__}: {exc}", service=self.endpoint.service).to_error()
         if not isinstance(result, (self.endpoint.reply, Error)):
             return InternalError(
-                f"handler of {self._key} returned {type(result).__name__}, not {self.endpoint.reply.__name__}"
+                f"handler of {self._key} returned {type(result).__name__}, not {self.endpoint.reply!r}"
             ).to_error()
         return result
 

@@ -115,6 +115,7 @@ class GripperSpec(SceneStruct):
     reach_max: Vec3 = (0.35, 0.35, 0.9)
     #: force limit of each finger actuator, newtons.
     grip_force: Positive = 5.0
+    #: of the finger pads; against a block the block's own friction applies (blocks take priority).
     finger_friction: Friction = (1.5, 0.01, 0.0001)
     #: opening of each finger from the centre line when open, metres.
     finger_open: Positive = 0.04

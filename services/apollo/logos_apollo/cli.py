@@ -76,6 +76,31 @@ def cmd_schema(args, out: Output) -> int:
     return EXIT_OK
 
 
+def cmd_ontology_load(args, out: Output) -> int:
+    from logos_shared.bus import Bus
+    from logos_shared.messages import hcg_store as hcg
+    from logos_shared.ontology import default_domain_path, load_domain
+
+    path = Path(args.domain) if args.domain.endswith(".ttl") else default_domain_path(args.domain)
+    if not path.exists():
+        out.error(f"no domain file {path}")
+        return EXIT_USAGE
+    change = load_domain(path)
+    config = load_config()
+    with Bus(config.bus) as bus:
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"ontology load {path.name}"), timeout=60)
+    if isinstance(reply, hcg.Rejected):
+        out.data({"rejected": reply.violations})
+        out.error(f"the HCG rejected {path.name}: {len(reply.violations)} violation(s)")
+        for v in reply.violations:
+            out.say(f"  {v.focus_node} {v.path or ''}: {v.message}")
+        return EXIT_FAILED
+    out.data(reply)
+    out.say(f"loaded {path.name}: {reply.nodes_written} nodes, {reply.rels_written} relationships "
+            f"(commit {reply.change_id})")
+    return EXIT_OK
+
+
 def cmd_demo(args, out: Output) -> int:
     out.error("the pick-and-place demo is not available yet: its services (sophia, talos, hermes) are being built")
     return EXIT_FAILED
@@ -92,6 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
     schema = sub.add_parser("schema", help="export the JSON Schema of every bus message")
     schema.add_argument("-o", "--output", help="write to this file instead of standard output")
     schema.set_defaults(run=cmd_schema)
+    onto = sub.add_parser("ontology", help="the ontology and domain knowledge in the HCG")
+    onto_sub = onto.add_subparsers(dest="action", required=True, metavar="ACTION")
+    load = onto_sub.add_parser("load", help="load a domain (with the core vocabulary it uses) into the HCG")
+    load.add_argument("--domain", default="pick_and_place", help="a domain name in ontology/domains or a .ttl path")
+    load.set_defaults(run=cmd_ontology_load)
     demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
     demo.set_defaults(run=cmd_demo)
     return parser

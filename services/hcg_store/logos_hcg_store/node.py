@@ -2,35 +2,70 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 
 import neo4j
 
+from logos_hcg_store.semantic import SemanticIndex, UniversalSentenceEncoder
+from logos_hcg_store.service import HcgService
+from logos_hcg_store.store import GraphStore
 from logos_shared.errors import Unavailable
+from logos_shared.graph import GraphChange, Neighbourhood, ValidationReport
+from logos_shared.messages import hcg_store as msg
+from logos_shared.messages import validator as vmsg
 from logos_shared.node import Node, run_node
+from logos_shared.ontology import load_ontology
 
 
 class HcgStoreNode(Node):
     """Serves typed reads, semantic search and validated commits of the Hybrid Causal Graph."""
 
-    service = "hcg-store"
+    service = msg.SERVICE
 
     def on_configure(self) -> None:
+        logging.getLogger("neo4j.notifications").setLevel(logging.ERROR)
         uri = self.config.neo4j_uri
-        self.driver = neo4j.GraphDatabase.driver(uri, auth=self.config.neo4j_auth())
+        self.driver = neo4j.GraphDatabase.driver(uri, auth=self.config.neo4j_auth(), max_transaction_retry_time=2.0)
         try:
             self.driver.verify_connectivity()
         except (neo4j.exceptions.ServiceUnavailable, neo4j.exceptions.AuthError) as exc:
             self.driver.close()
             raise Unavailable(f"cannot reach Neo4j at {uri}: {exc}", uri=uri) from exc
+        store = GraphStore(self.driver, self.config.neo4j.database, load_ontology())
+        store.ensure_schema()
+        self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
+        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        hcg = self.hcg
+        self.serve(msg.GET_NODE, lambda r: msg.NodeReply(node=hcg.node(r.uuid)))
+        self.serve(msg.GET_NEIGHBOURHOOD, lambda r: msg.Subgraph(*hcg.neighbourhood(r.uuid, r.depth)))
+        self.serve(msg.FIND_CAUSES, lambda r: msg.Processes(processes=hcg.schemas_causing(r.state)))
+        self.serve(msg.GET_REQUIREMENTS, lambda r: msg.Facts(facts=hcg.requirements(r.process)))
+        self.serve(msg.GET_CURRENT_STATE, lambda r: msg.Facts(facts=hcg.current_states(r.entity)))
+        self.serve(msg.GET_DOMAIN_MODEL, lambda r: hcg.domain_model())
+        self.serve(msg.GET_ENTITIES, lambda r: msg.Subgraph(*hcg.entities()))
+        self.serve(msg.GET_PLAN, lambda r: msg.Subgraph(*hcg.plan(r.plan)))
+        self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels)))
+        self.serve(msg.RESYNC, lambda r: hcg.resync())
+        self.serve(msg.COMMIT, lambda r: hcg.commit(r.change, r.reason))
+
+    def _validate(self, change: GraphChange, neighbourhood: Neighbourhood) -> ValidationReport:
+        try:
+            reply = self.bus.call(vmsg.VALIDATE_CHANGE, vmsg.ValidateChange(change=change, neighbourhood=neighbourhood))
+        except Unavailable as exc:
+            raise Unavailable(f"the validator is unavailable, so nothing was written: {exc}") from exc
+        return reply.report
 
     def on_cleanup(self) -> None:
+        index = getattr(self, "index", None)
+        if index is not None:
+            index.close()
         driver = getattr(self, "driver", None)
         if driver is not None:
             driver.close()
 
     def health_detail(self) -> dict[str, str]:
-        return {"neo4j": self.config.neo4j_uri}
+        return {"neo4j": self.config.neo4j_uri, "milvus": self.config.milvus_uri}
 
 
 def main() -> int:

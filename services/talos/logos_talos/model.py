@@ -69,6 +69,10 @@ def block_geom(name: str) -> str:
     return f"{name}_geom"
 
 
+def table_geom(name: str) -> str:
+    return f"{name}_top"
+
+
 def bin_floor_geom(name: str) -> str:
     return f"{name}_floor"
 
@@ -137,6 +141,10 @@ def _add_gripper(root, scene: SceneSpec) -> None:
         body.add("geom", name=pad, type="box", size=list(PAD_HALF), pos=[0, sign * PAD_HALF[1], 0],
                  mass=FINGER_MASS * 0.5, friction=friction, condim=4, priority=1, rgba=[0.9, 0.6, 0.1, 1])
     root.contact.add("exclude", body1=n.left_finger, body2=n.right_finger)
+    # The fingers are coupled like a parallel gripper's linkage: symmetric about the tool point, so a
+    # held block has lateral stiffness even while both finger drives are at their force limit.
+    root.equality.add("joint", name=f"{g.name}_finger_coupling", joint1=n.left_joint, joint2=n.right_joint,
+                      polycoef=[0, 1, 0, 0, 0])
     for joint, actuator in zip(n.joints, n.actuators):
         lo, hi = carriage.find("joint", joint).range
         root.actuator.add("position", name=actuator, joint=joint, kp=CARRIAGE_KP, kv=CARRIAGE_KV,
@@ -164,7 +172,7 @@ def build_mjcf(scene: SceneSpec) -> mjcf.RootElement:
 
     t = scene.table
     table = world.add("body", name=t.name, pos=list(t.pose.position), quat=list(t.pose.quaternion))
-    table.add("geom", name=f"{t.name}_top", type="box", size=_half(t.size), rgba=list(t.rgba),
+    table.add("geom", name=table_geom(t.name), type="box", size=_half(t.size), rgba=list(t.rgba),
               friction=list(t.friction), condim=3)
 
     for b in scene.blocks:

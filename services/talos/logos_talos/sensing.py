@@ -21,7 +21,7 @@ from logos_shared.world import (
     ObservedState,
     SceneSpec,
 )
-from logos_talos.model import FLOOR_GEOM, GripperNames, bin_floor_geom, block_geom
+from logos_talos.model import FLOOR_GEOM, GripperNames, bin_floor_geom, block_geom, table_geom
 
 #: arm_at tolerance: distance of the tool point from a place's approach pose, metres.
 ARM_AT_TOLERANCE = 0.02
@@ -89,8 +89,7 @@ class Layout:
         self.geom_entity = body_entity[model.geom_bodyid]
         self.entity = {name: i for i, name in enumerate(self.entity_names)}
         self.gripper = self.entity[g.name]
-        self.table = self.entity[scene.table.name]
-        self.floor = self.entity[FLOOR_GEOM]
+        self.table_geom = model.geom(table_geom(scene.table.name)).id
 
         self.blocks: dict[str, BlockInfo] = {}
         for spec in scene.blocks:
@@ -100,7 +99,6 @@ class Layout:
                 entity=self.entity[spec.name], qpos=int(jnt.qposadr[0]), qvel=int(jnt.dofadr[0]),
                 half=np.array(spec.size, dtype=float) / 2,
             )
-        self.block_by_entity = {info.entity: info for info in self.blocks.values()}
         self.bins: dict[str, BinInfo] = {}
         for spec in scene.bins:
             rot = np.zeros(9)
@@ -228,7 +226,6 @@ def derive_facts(layout: Layout, data: mujoco.MjData, contacts: Contacts) -> tup
     if not held:
         facts.append(Fact("gripper_empty", (gname,)))
 
-    table_geom = layout.model.geom(f"{layout.scene.table.name}_top").id
     # Blocks in bins: resting on the bin floor, or on a block already found to be in that bin.
     in_bin: dict[str, str] = {}
     supports = {name: contacts.supports(info.geom) for name, info in layout.blocks.items()}
@@ -253,7 +250,7 @@ def derive_facts(layout: Layout, data: mujoco.MjData, contacts: Contacts) -> tup
             continue
         if name in in_bin:
             facts.append(Fact("in", (name, in_bin[name])))
-        elif table_geom in supports[name] and abs(layout.block_bottom(data, name) - layout.table_top) < RESTING_TOLERANCE:
+        elif layout.table_geom in supports[name] and abs(layout.block_bottom(data, name) - layout.table_top) < RESTING_TOLERANCE:
             facts.append(Fact("on", (name, layout.scene.table.name)))
 
     facts.append(Fact("arm_at", (gname, arm_place(layout, data, held))))

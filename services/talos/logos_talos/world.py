@@ -25,6 +25,7 @@ if TYPE_CHECKING:
 #: what a snapshot holds: everything that determines the future of the simulation.
 STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
+#: simulated seconds a reset lets the scene settle, so blocks start in resting contact.
 SETTLE_ON_RESET = 0.1
 
 #: pushes drive the block's base this far above its bottom, so it slides rather than tips.

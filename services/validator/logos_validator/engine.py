@@ -81,6 +81,13 @@ class _PrebuiltValidator(Validator):
 
         return query
 
+    def make_executor(self):
+        executor = super().make_executor()
+        if executor.focus_nodes:
+            # pyshacl tests membership of every target in this list; a set makes that O(1)
+            executor.focus_nodes = frozenset(executor.focus_nodes)  # type: ignore[assignment]
+        return executor
+
     def check(self, data: Graph, focus: set[URIRef] | None) -> tuple[bool, Graph]:
         # With focus nodes, pyshacl evaluates only the shapes' targets among them. It applies the same
         # filter to nested shapes over value nodes (sh:node, sh:or ...), which shapes.ttl therefore
@@ -345,7 +352,6 @@ def validate_plan(
 
 
 __all__ = [
-    "LOGOS",
     "ShapeValidator",
     "apply_change",
     "default_validator",

@@ -7,6 +7,7 @@ import uuid as uuid_mod
 
 import pytest
 
+from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 
 
@@ -244,7 +245,7 @@ def test_process_requires_points_at_a_condition(validator, domain, find):
 
 def test_schema_requires_a_template_not_a_state(validator, domain, find):
     schema, change = schema_records(domain=domain)
-    state = domain.current_state("gripper", __import__("logos_shared.facts", fromlist=["Fact"]).Fact.parse("gripper_empty(gripper)"))
+    state = domain.current_state("gripper", Fact.parse("gripper_empty(gripper)"))
     change = GraphChange(upsert_nodes=change.upsert_nodes,
                          upsert_rels=change.upsert_rels + (RelRecord("REQUIRES", schema.uuid, state.uuid),))
     report = check(validator, domain, change)
@@ -419,13 +420,12 @@ def test_reference_to_missing_node(validator, domain, find):
 def test_relationship_from_missing_node(validator, domain, find):
     ghost = uid()
     change = GraphChange(upsert_rels=(RelRecord("HAS_STATE", ghost, domain.current_state(
-        "red_block", __import__("logos_shared.facts", fromlist=["Fact"]).Fact.parse("on(red_block, table)")).uuid),))
+        "red_block", Fact.parse("on(red_block, table)")).uuid),))
     report = check(validator, domain, change)
     assert find(report, focus=ghost, shape="ExistingNodeShape", path="rdf:type")
 
 
 def test_deleting_a_referenced_node_is_dangling(validator, domain, find):
-    from logos_shared.facts import Fact
     state = domain.current_state("red_block", Fact.parse("on(red_block, table)"))
     report = check(validator, domain, GraphChange(delete_nodes=(state.uuid,)))
     assert not report.conforms
@@ -433,7 +433,6 @@ def test_deleting_a_referenced_node_is_dangling(validator, domain, find):
 
 
 def test_deleting_a_node_with_its_relationships_conforms(validator, domain):
-    from logos_shared.facts import Fact
     state = domain.current_state("red_block", Fact.parse("on(red_block, table)"))
     rels = tuple(r for r in domain.change.upsert_rels if state.uuid in (r.start, r.end))
     assert rels
@@ -442,7 +441,6 @@ def test_deleting_a_node_with_its_relationships_conforms(validator, domain):
 
 
 def test_relationship_property_datatype(validator, domain, find):
-    from logos_shared.facts import Fact
     gripper = domain.uuid("gripper")
     state = domain.current_state("gripper", Fact.parse("arm_at(gripper, home)"))
     good = GraphChange(upsert_rels=(RelRecord("HAS_STATE", gripper, state.uuid, {"current": True, "since": "2026-01-01T00:00:00Z"}),))

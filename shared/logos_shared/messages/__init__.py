@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import importlib
+import typing
 from typing import Any
 
 import msgspec
 
 from logos_shared.messages.base import SCHEMA_VERSION, Endpoint, Error, Topic
 
-SERVICE_MODULES = ("hcg_store", "validator")
+SERVICE_MODULES = ("hcg_store", "validator", "talos")
 
 
 def endpoints() -> list[Endpoint]:
@@ -27,13 +28,17 @@ def topics() -> list[Topic]:
     return out
 
 
+def _members(kind: Any) -> tuple[Any, ...]:
+    return typing.get_args(kind) or (kind,)
+
+
 def json_schema() -> dict[str, Any]:
     """One JSON Schema document describing every request, reply and event on the bus."""
     from logos_shared import keys
 
     types: list[Any] = [Error]
     for ep in endpoints():
-        types += [ep.request, ep.reply]
+        types += [ep.request, *_members(ep.reply)]
     for tp in topics():
         types.append(tp.event)
     unique = list(dict.fromkeys(types))
@@ -46,7 +51,7 @@ def json_schema() -> dict[str, Any]:
             {
                 "key": keys.query_key(ep.service, ep.verb),
                 "request": schemas[unique.index(ep.request)],
-                "reply": {"oneOf": [schemas[unique.index(ep.reply)], schemas[0]]},
+                "reply": {"oneOf": [schemas[unique.index(t)] for t in _members(ep.reply)] + [schemas[0]]},
             }
             for ep in endpoints()
         ],

@@ -1,12 +1,164 @@
-"""Requests, replies and events of hcg-store."""
+"""Requests, replies and events of hcg-store, the sole owner of Neo4j and Milvus."""
 
 from __future__ import annotations
 
-from logos_shared.messages.base import health_endpoint
+from typing import Annotated
+
+import msgspec
+
+from logos_shared.domain import DomainModel
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange, Label, NodeRecord, RelRecord, Uuid, Violation
+from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
 
 SERVICE = "hcg-store"
 
-HEALTH = health_endpoint(SERVICE)
 
-ENDPOINTS = (HEALTH,)
-TOPICS = ()
+# reads ---------------------------------------------------------------------------------------
+class GetNode(Message, tag="get_node"):
+    uuid: Uuid
+
+
+class NodeReply(Message, tag="node"):
+    node: NodeRecord
+
+
+class GetNeighbourhood(Message, tag="get_neighbourhood"):
+    uuid: Uuid
+    depth: Annotated[int, msgspec.Meta(ge=1, le=4)] = 1
+
+
+class Subgraph(Message, tag="subgraph"):
+    nodes: tuple[NodeRecord, ...]
+    rels: tuple[RelRecord, ...] = ()
+
+
+class FindCauses(Message, tag="find_causes"):
+    """Process schemas with a CAUSES template that matches `state` (ground or a template)."""
+
+    state: Fact
+
+
+class Processes(Message, tag="processes"):
+    processes: tuple[NodeRecord, ...]
+
+
+class GetRequirements(Message, tag="get_requirements"):
+    """The REQUIRES templates of a process (schema or grounded step), by uuid."""
+
+    process: Uuid
+
+
+class Facts(Message, tag="facts"):
+    facts: tuple[Fact, ...]
+
+
+class GetCurrentState(Message, tag="get_current_state"):
+    """The current states of one entity (by name), or of every entity when `entity` is empty."""
+
+    entity: str = ""
+
+
+class GetDomainModel(Message, tag="get_domain_model"):
+    """Schemas, entities and current states in one call, for the planner."""
+
+
+class DomainModelReply(Message, tag="domain_model"):
+    model: DomainModel
+    revision: str
+    """The id of the last commit the model reflects."""
+
+
+class GetEntities(Message, tag="get_entities"):
+    """Every Entity with its properties (geometry, colour, mass …), IS_A links and their Concepts."""
+
+
+class GetPlan(Message, tag="get_plan"):
+    plan: Uuid
+
+
+# semantic search -----------------------------------------------------------------------------
+class Search(Message, tag="search"):
+    text: Annotated[str, msgspec.Meta(min_length=1, max_length=1000)]
+    limit: Annotated[int, msgspec.Meta(ge=1, le=100)] = 5
+    labels: tuple[Label, ...] = ()
+    """Only nodes with one of these labels (all nodes when empty)."""
+
+
+class SearchHit(msgspec.Struct, frozen=True):
+    uuid: str
+    name: str
+    labels: tuple[str, ...]
+    score: float
+
+
+class SearchReply(Message, tag="search_reply"):
+    hits: tuple[SearchHit, ...]
+
+
+class Resync(Message, tag="resync"):
+    """Make Milvus agree with Neo4j: embed missing nodes, drop stale embeddings."""
+
+
+class ResyncReply(Message, tag="resync_reply"):
+    embedded: int
+    removed: int
+    total: int
+
+
+# writes --------------------------------------------------------------------------------------
+class Commit(Message, tag="commit"):
+    change: GraphChange
+    reason: str = ""
+
+
+class Committed(Message, tag="committed"):
+    change_id: str
+    nodes_written: int
+    rels_written: int
+    nodes_deleted: int
+    rels_deleted: int
+
+
+class Rejected(Message, tag="rejected"):
+    """The change was not applied; nothing was written. Every violation is listed."""
+
+    violations: tuple[Violation, ...]
+
+
+class ChangeEvent(Message, tag="change_event"):
+    """Published after every commit."""
+
+    change_id: str
+    upserted: tuple[str, ...]
+    deleted: tuple[str, ...]
+    labels: tuple[str, ...]
+    reason: str = ""
+
+
+HEALTH = health_endpoint(SERVICE)
+GET_NODE = Endpoint(SERVICE, "get_node", GetNode, NodeReply)
+GET_NEIGHBOURHOOD = Endpoint(SERVICE, "get_neighbourhood", GetNeighbourhood, Subgraph)
+FIND_CAUSES = Endpoint(SERVICE, "find_causes", FindCauses, Processes)
+GET_REQUIREMENTS = Endpoint(SERVICE, "get_requirements", GetRequirements, Facts)
+GET_CURRENT_STATE = Endpoint(SERVICE, "get_current_state", GetCurrentState, Facts)
+GET_DOMAIN_MODEL = Endpoint(SERVICE, "get_domain_model", GetDomainModel, DomainModelReply)
+GET_ENTITIES = Endpoint(SERVICE, "get_entities", GetEntities, Subgraph)
+GET_PLAN = Endpoint(SERVICE, "get_plan", GetPlan, Subgraph)
+SEARCH = Endpoint(SERVICE, "search", Search, SearchReply)
+RESYNC = Endpoint(SERVICE, "resync", Resync, ResyncReply)
+COMMIT = Endpoint(SERVICE, "commit", Commit, Committed | Rejected)
+
+CHANGES = Topic("hcg/changes", ChangeEvent)
+
+Request = (
+    GetNode | GetNeighbourhood | FindCauses | GetRequirements | GetCurrentState | GetDomainModel | GetEntities
+    | GetPlan
+    | Search | Resync | Commit
+)
+
+ENDPOINTS = (
+    HEALTH, GET_NODE, GET_NEIGHBOURHOOD, FIND_CAUSES, GET_REQUIREMENTS, GET_CURRENT_STATE, GET_DOMAIN_MODEL,
+    GET_ENTITIES, GET_PLAN, SEARCH, RESYNC, COMMIT,
+)
+TOPICS = (CHANGES,)

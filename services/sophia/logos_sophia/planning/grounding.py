@@ -522,16 +522,16 @@ def ground(
 
     reached = lambda f: store.has(f.predicate, f.args)  # noqa: E731
     # negated fluent facts that matter: in negative preconditions (reachable fact) or negative goals
-    neg_needed: set[Fact] = set()
+    neg_needed: dict[Fact, None] = {}  # ordered: fact ids must not depend on string hashing
     for g, args in ground_list:
         for f in g.schema.requires_not:
             if f.predicate not in static_preds:
                 gf = _inst(f, g.pidx, args)
                 if reached(gf):
-                    neg_needed.add(gf)
+                    neg_needed[gf] = None
     for f in goal.facts_not:
         if reached(f):
-            neg_needed.add(f)
+            neg_needed[f] = None
 
     names: list[str] = []
     oargs: list[tuple[str, ...]] = []
@@ -543,28 +543,28 @@ def ground(
     for g, args in ground_list:
         s = g.schema
         pidx = g.pidx
-        pre = set()
+        pre = []
         for f in s.requires:
             if f.predicate not in static_preds:
-                pre.add(fid(_inst(f, pidx, args)))
+                pre.append(fid(_inst(f, pidx, args)))
         for f in s.requires_not:
             if f.predicate not in static_preds:
                 gf = _inst(f, pidx, args)
                 if gf in neg_needed:
-                    pre.add(fid(gf, False))
-        add_f = {_inst(f, pidx, args) for f in s.causes}
-        del_f = {_inst(f, pidx, args) for f in s.deletes} - add_f
-        add = {fid(f) for f in add_f}
-        dele = set()
+                    pre.append(fid(gf, False))
+        add_f = dict.fromkeys(_inst(f, pidx, args) for f in s.causes)
+        del_f = [f for f in dict.fromkeys(_inst(f, pidx, args) for f in s.deletes) if f not in add_f]
+        add = {fid(f): None for f in add_f}
+        dele = {}
         for f in del_f:
             if reached(f):
-                dele.add(fid(f))
+                dele[fid(f)] = None
             if f in neg_needed:
-                add.add(fid(f, False))
+                add[fid(f, False)] = None
         for f in add_f:
             if f in neg_needed:
-                dele.add(fid(f, False))
-        if add <= pre and not dele:
+                dele[fid(f, False)] = None
+        if set(add) <= set(pre) and not dele:
             continue  # changes nothing
         names.append(s.name)
         oargs.append(args)

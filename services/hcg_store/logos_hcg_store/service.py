@@ -1,0 +1,114 @@
+"""hcg-store's logic, free of transport: reads, semantic search, and the validated commit path."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import uuid as uuid_mod
+from collections.abc import Callable
+
+from logos_hcg_store.model import build_domain_model
+from logos_hcg_store.semantic import SemanticIndex
+from logos_hcg_store.store import GraphStore
+from logos_shared.errors import NotFound
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord, ValidationReport
+from logos_shared.messages import hcg_store as msg
+
+log = logging.getLogger("logos.hcg_store")
+
+Validate = Callable[[GraphChange, Neighbourhood], ValidationReport]
+
+
+class HcgService:
+    """The Hybrid Causal Graph: Neo4j for structure, Milvus for meaning, kept in agreement."""
+
+    def __init__(self, store: GraphStore, index: SemanticIndex, validate: Validate,
+                 publish: Callable[[msg.ChangeEvent], None]) -> None:
+        self.store = store
+        self.index = index
+        self.validate = validate
+        self.publish = publish
+        self.revision = f"start-{uuid_mod.uuid4()}"
+        self._commit_lock = threading.Lock()
+
+    # the commit path -------------------------------------------------------------------------
+    def commit(self, change: GraphChange, reason: str = "") -> msg.Committed | msg.Rejected:
+        """Validate the change in its neighbourhood; apply it atomically and re-index, or write nothing."""
+        with self._commit_lock:
+            neighbourhood = self.store.neighbourhood(change.touched())
+            report = self.validate(change, neighbourhood)
+            if not report.conforms:
+                return msg.Rejected(violations=report.violations)
+            written, linked, removed, unlinked = self.store.apply(change)
+            change_id = str(uuid_mod.uuid4())
+            self.revision = change_id
+        self._reindex(change)
+        labels = sorted({label for n in change.upsert_nodes for label in n.labels})
+        self.publish(msg.ChangeEvent(
+            change_id=change_id, upserted=tuple(n.uuid for n in change.upsert_nodes),
+            deleted=tuple(change.delete_nodes), labels=tuple(labels), reason=reason,
+        ))
+        return msg.Committed(change_id=change_id, nodes_written=written, rels_written=linked,
+                             nodes_deleted=removed, rels_deleted=unlinked)
+
+    def _reindex(self, change: GraphChange) -> None:
+        try:
+            self.index.delete(change.delete_nodes)
+            self.index.upsert(change.upsert_nodes)
+        except Exception:  # Neo4j is the source of truth; resync repairs the index
+            log.exception("Milvus update failed after commit; run resync")
+
+    def resync(self) -> msg.ResyncReply:
+        """Embed every node Milvus lacks (or whose text may have changed) and drop stale embeddings."""
+        nodes = self.store.all_nodes()
+        live = {n.uuid for n in nodes}
+        stale = self.index.uuids() - live
+        self.index.delete(stale)
+        embedded = self.index.upsert(nodes)
+        return msg.ResyncReply(embedded=embedded, removed=len(stale), total=len(live))
+
+    # reads -----------------------------------------------------------------------------------
+    def node(self, uuid: str) -> NodeRecord:
+        node = self.store.node(uuid)
+        if node is None:
+            raise NotFound(f"no node with uuid {uuid}", uuid=uuid)
+        return node
+
+    def neighbourhood(self, uuid: str, depth: int) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
+        self.node(uuid)
+        hood = self.store.neighbourhood([uuid], depth)
+        return hood.nodes, hood.rels
+
+    def schemas_causing(self, state: Fact) -> tuple[NodeRecord, ...]:
+        return tuple(self.store.schemas_causing(state))
+
+    def requirements(self, process: str) -> tuple[Fact, ...]:
+        facts = self.store.requirements(process)
+        if facts is None:
+            raise NotFound(f"no process with uuid {process}", uuid=process)
+        return tuple(facts)
+
+    def current_states(self, entity: str) -> tuple[Fact, ...]:
+        facts = self.store.current_states(entity)
+        if facts is None:
+            raise NotFound(f"no entity named {entity!r}", entity=entity)
+        return tuple(facts)
+
+    def domain_model(self) -> msg.DomainModelReply:
+        nodes, rels = self.store.domain_subgraph()
+        return msg.DomainModelReply(model=build_domain_model(nodes, rels), revision=self.revision)
+
+    def entities(self) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
+        nodes, rels = self.store.entities()
+        return tuple(nodes), tuple(rels)
+
+    def plan(self, plan: str) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
+        found = self.store.plan(plan)
+        if found is None:
+            raise NotFound(f"no plan with uuid {plan}", uuid=plan)
+        return tuple(found[0]), tuple(found[1])
+
+    def search(self, text: str, limit: int, labels: tuple[str, ...]) -> tuple[msg.SearchHit, ...]:
+        return tuple(msg.SearchHit(uuid=u, name=n, labels=l, score=round(s, 4))
+                     for u, n, l, s in self.index.search(text, limit, labels))

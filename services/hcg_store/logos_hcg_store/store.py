@@ -1,0 +1,230 @@
+"""The Neo4j side of the Hybrid Causal Graph: one mapping from records to Cypher, every query parameterised.
+
+Every stored node carries the storage label ``Node`` (the ontology's abstract root class ``logos:Node``,
+so one uniqueness constraint on ``uuid`` covers the whole graph) plus its own labels with their
+superclasses; records read back never show ``Node``. Labels and relationship types
+reach Cypher only as parameters of dynamic labels (``$(...)``) after the allow-list check.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import neo4j
+
+from logos_shared.errors import InvalidChange
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
+from logos_shared.ontology import Ontology
+
+BASE_LABEL = "Node"
+
+_NEIGHBOURHOOD = """
+MATCH (n:Node) WHERE n.uuid IN $uuids
+OPTIONAL MATCH (n)-[*1..$depth]-(m:Node)
+WITH collect(DISTINCT n) + collect(DISTINCT m) AS ring
+UNWIND ring AS x
+OPTIONAL MATCH (x)-[:IS_A*1..]->(ancestor:Node)
+WITH collect(DISTINCT x) + collect(DISTINCT ancestor) AS members
+UNWIND members AS y
+WITH collect(DISTINCT y) AS nodes
+UNWIND nodes AS a
+OPTIONAL MATCH (a)-[r]->(b:Node) WHERE b IN nodes
+RETURN nodes, collect(DISTINCT r) AS rels
+"""
+
+_UPSERT_NODES = """
+UNWIND $rows AS row
+MERGE (n:Node {uuid: row.uuid})
+WITH n, row, [l IN labels(n) WHERE NOT l IN row.labels] AS stale
+REMOVE n:$(stale)
+SET n = row.props, n:$(row.labels)
+RETURN count(n) AS written
+"""
+
+_UPSERT_RELS = """
+UNWIND $rows AS row
+MATCH (a:Node {uuid: row.start}), (b:Node {uuid: row.end})
+MERGE (a)-[r:$(row.type)]->(b)
+SET r = row.props
+RETURN count(r) AS written
+"""
+
+_DELETE_RELS = """
+UNWIND $rows AS row
+MATCH (:Node {uuid: row.start})-[r:$(row.type)]->(:Node {uuid: row.end})
+DELETE r
+RETURN count(r) AS deleted
+"""
+
+_DELETE_NODES = """
+UNWIND $uuids AS u
+MATCH (n:Node {uuid: u})
+DELETE n
+RETURN count(n) AS deleted
+"""
+
+
+def node_record(node: neo4j.graph.Node) -> NodeRecord:
+    props = dict(node)
+    uuid = props.pop("uuid")
+    labels = tuple(sorted(l for l in node.labels if l != BASE_LABEL))
+    return NodeRecord(uuid=uuid, labels=labels, properties=props)
+
+
+def rel_record(rel: neo4j.graph.Relationship) -> RelRecord:
+    return RelRecord(type=rel.type, start=rel.start_node["uuid"], end=rel.end_node["uuid"], properties=dict(rel))
+
+
+class GraphStore:
+    """Typed reads and atomic writes of the HCG in Neo4j."""
+
+    def __init__(self, driver: neo4j.Driver, database: str, ontology: Ontology) -> None:
+        self.driver = driver
+        self.database = database
+        self.ontology = ontology
+
+    def _read(self, query: str, **params) -> list[neo4j.Record]:
+        records, _, _ = self.driver.execute_query(
+            query, params, database_=self.database, routing_=neo4j.RoutingControl.READ
+        )
+        return records
+
+    def ensure_schema(self) -> None:
+        """The uuid uniqueness constraint and the indexes the reads use (idempotent)."""
+        statements = [
+            "CREATE CONSTRAINT node_uuid IF NOT EXISTS FOR (n:Node) REQUIRE n.uuid IS UNIQUE",
+            "CREATE INDEX node_name IF NOT EXISTS FOR (n:Node) ON (n.name)",
+            "CREATE INDEX state_predicate IF NOT EXISTS FOR (n:State) ON (n.predicate)",
+            "CREATE INDEX template_predicate IF NOT EXISTS FOR (n:StateTemplate) ON (n.predicate)",
+        ]
+        with self.driver.session(database=self.database) as session:
+            for statement in statements:
+                session.run(statement).consume()
+
+    # writes --------------------------------------------------------------------------------
+    def apply(self, change: GraphChange) -> tuple[int, int, int, int]:
+        """Apply a change in one transaction: (nodes written, rels written, nodes deleted, rels deleted).
+
+        Raises `InvalidChange` (and writes nothing) if a relationship end does not exist or a deleted
+        node still has relationships.
+        """
+        node_rows = [
+            {
+                "uuid": n.uuid,
+                "labels": [BASE_LABEL, *self.ontology.label_closure(n.labels)],
+                "props": {**n.properties, "uuid": n.uuid},
+            }
+            for n in change.upsert_nodes
+        ]
+        rel_rows = [
+            {"type": r.type, "start": r.start, "end": r.end, "props": dict(r.properties)} for r in change.upsert_rels
+        ]
+        del_rows = [{"type": r.type, "start": r.start, "end": r.end} for r in change.delete_rels]
+        with self.driver.session(database=self.database) as session:
+            with session.begin_transaction() as tx:
+                try:
+                    rels_deleted = tx.run(_DELETE_RELS, rows=del_rows).single()["deleted"] if del_rows else 0
+                    nodes_deleted = (
+                        tx.run(_DELETE_NODES, uuids=list(change.delete_nodes)).single()["deleted"]
+                        if change.delete_nodes else 0
+                    )
+                    nodes_written = tx.run(_UPSERT_NODES, rows=node_rows).single()["written"] if node_rows else 0
+                    rels_written = tx.run(_UPSERT_RELS, rows=rel_rows).single()["written"] if rel_rows else 0
+                except neo4j.exceptions.ConstraintError as exc:
+                    raise InvalidChange(f"Neo4j refused the change: {exc.message}") from exc
+                if rels_written != len(rel_rows):
+                    raise InvalidChange(
+                        f"{len(rel_rows) - rels_written} relationship(s) point at nodes that do not exist"
+                    )
+                tx.commit()
+        return nodes_written, rels_written, nodes_deleted, rels_deleted
+
+    # reads ---------------------------------------------------------------------------------
+    def neighbourhood(self, uuids: Iterable[str], depth: int = 1) -> Neighbourhood:
+        """Nodes within `depth` hops of `uuids`, their IS_A ancestry, and the relationships among them."""
+        query = _NEIGHBOURHOOD.replace("$depth", str(int(depth)))  # an int, not user text
+        records = self._read(query, uuids=list(uuids))
+        if not records:
+            return Neighbourhood()
+        nodes = tuple(node_record(n) for n in records[0]["nodes"])
+        rels = tuple(rel_record(r) for r in records[0]["rels"])
+        return Neighbourhood(nodes=nodes, rels=rels)
+
+    def node(self, uuid: str) -> NodeRecord | None:
+        records = self._read("MATCH (n:Node {uuid: $uuid}) RETURN n", uuid=uuid)
+        return node_record(records[0]["n"]) if records else None
+
+    def all_nodes(self) -> list[NodeRecord]:
+        return [node_record(r["n"]) for r in self._read("MATCH (n:Node) RETURN n")]
+
+    def schemas_causing(self, state: Fact) -> list[NodeRecord]:
+        """Process schemas with a CAUSES template of the same predicate and arity as `state`."""
+        records = self._read(
+            "MATCH (p:ProcessSchema)-[:CAUSES]->(t:StateTemplate {predicate: $predicate}) "
+            "WHERE size(t.args) = $arity RETURN DISTINCT p ORDER BY p.name",
+            predicate=state.predicate, arity=len(state.args),
+        )
+        return [node_record(r["p"]) for r in records]
+
+    def requirements(self, process: str) -> list[Fact] | None:
+        """REQUIRES of a process by uuid; None if there is no such process."""
+        records = self._read(
+            "MATCH (p:Process {uuid: $uuid}) OPTIONAL MATCH (p)-[:REQUIRES]->(s) "
+            "RETURN p, collect(s) AS states",
+            uuid=process,
+        )
+        if not records:
+            return None
+        return sorted(Fact(s["predicate"], tuple(s["args"])) for s in records[0]["states"])
+
+    def current_states(self, entity: str = "") -> list[Fact] | None:
+        """Current states of an entity by name (None if unknown), or of all entities."""
+        if entity:
+            if not self._read("MATCH (e:Entity {name: $name}) RETURN e.uuid", name=entity):
+                return None
+        records = self._read(
+            "MATCH (e:Entity)-[h:HAS_STATE {current: true}]->(s:State) "
+            "WHERE $name = '' OR e.name = $name RETURN s.predicate AS p, s.args AS a",
+            name=entity,
+        )
+        return sorted({Fact(r["p"], tuple(r["a"])) for r in records})
+
+    def subgraph(self, query: str, **params) -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Nodes and relationships returned by a read query as ``nodes`` and ``rels`` lists."""
+        records = self._read(query, **params)
+        if not records:
+            return [], []
+        return [node_record(n) for n in records[0]["nodes"]], [rel_record(r) for r in records[0]["rels"] if r is not None]
+
+    def plan(self, plan: str) -> tuple[list[NodeRecord], list[RelRecord]] | None:
+        """A plan with its steps and every relationship that leaves them."""
+        nodes, rels = self.subgraph(
+            "MATCH (p:Plan {uuid: $uuid}) OPTIONAL MATCH (p)-[:HAS_STEP]->(s:PlanStep) "
+            "WITH p, collect(s) AS steps UNWIND [p] + steps AS x OPTIONAL MATCH (x)-[r]->(y) "
+            "RETURN collect(DISTINCT x) + collect(DISTINCT y) AS nodes, collect(DISTINCT r) AS rels",
+            uuid=plan,
+        )
+        if not nodes:
+            return None
+        unique = {n.uuid: n for n in nodes}
+        return list(unique.values()), rels
+
+    def entities(self) -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Every Entity, its IS_A ancestry of Concepts, and those IS_A relationships."""
+        return self.subgraph(
+            "MATCH (e:Entity) OPTIONAL MATCH (e)-[:IS_A*1..]->(c:Concept) "
+            "WITH collect(DISTINCT e) + collect(DISTINCT c) AS nodes "
+            "UNWIND nodes AS a OPTIONAL MATCH (a)-[r:IS_A]->(b) WHERE b IN nodes "
+            "RETURN nodes, collect(r) AS rels"
+        )
+
+    def domain_subgraph(self) -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Everything the planner's domain model is made of: concepts, entities, schemas, current states."""
+        return self.subgraph(
+            "MATCH (x:Node) WHERE x:Concept OR x:Entity OR x:ProcessSchema OR x:Parameter OR x:StateTemplate "
+            "OR (x:State AND EXISTS { (:Entity)-[:HAS_STATE {current: true}]->(x) }) "
+            "WITH collect(x) AS nodes "
+            "UNWIND nodes AS a OPTIONAL MATCH (a)-[r:IS_A|HAS_PARAMETER|REQUIRES|CAUSES|DELETES|HAS_STATE]->(b) "
+            "WHERE b IN nodes RETURN nodes, collect(r) AS rels"
+        )

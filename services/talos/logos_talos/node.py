@@ -1,0 +1,210 @@
+"""The talos process: the one simulated world on the bus.
+
+It owns a single `World`. Executed steps and pushes change it and are published on ``world/states``;
+simulated plans run on a scratch copy of its state and leave it bit-identical (the final imagined
+state of each rollout is published too). Handlers run on the bus's worker pool, so every use of the
+world holds one lock: requests are served one at a time, in arrival order.
+
+Recordings: unless ``LOGOS_TALOS_RECORD=0``, each episode (from a scene load or a reset to the next)
+is recorded to ``<home>/recordings/talos-<timestamp>.rrd``, with the executed world under ``world/``
+and every imagined rollout under ``imagined/<rollout_id>/``. A file is opened when the episode first
+moves, so resets alone leave no empty files.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import os
+import sys
+import threading
+from datetime import datetime, timezone
+from typing import TYPE_CHECKING
+
+from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
+from logos_shared.messages import hcg_store as hmsg
+from logos_shared.messages import talos as msg
+from logos_shared.node import Node, run_node
+from logos_shared.world import SceneSpec, default_scene
+from logos_talos.scene_from_graph import graph_scene
+from logos_talos.world import World
+
+if TYPE_CHECKING:
+    from logos_talos.recording import Recorder
+
+log = logging.getLogger("logos.talos")
+
+RECORD_ENV = "LOGOS_TALOS_RECORD"
+
+
+def recording_enabled(environ: dict[str, str] | None = None) -> bool:
+    """Recording is on unless ``LOGOS_TALOS_RECORD`` is 0, false, no or off."""
+    value = (environ if environ is not None else os.environ).get(RECORD_ENV, "1")
+    return value.strip().lower() not in ("0", "false", "no", "off")
+
+
+class TalosNode(Node):
+    """Owns the simulated world: executes and rehearses steps, observes, loads scenes, applies pushes."""
+
+    service = msg.SERVICE
+
+    def on_configure(self) -> None:
+        self._lock = threading.Lock()
+        self._rollouts = itertools.count(1)
+        self._record = recording_enabled()
+        self._recorder: Recorder | None = None
+        self._recordings = self.config.home_path / "recordings"
+        self.world = World(default_scene())
+        self.serve(msg.EXECUTE, self._execute)
+        self.serve(msg.SIMULATE, self._simulate)
+        self.serve(msg.OBSERVE, self._observe)
+        self.serve(msg.RESET, self._reset)
+        self.serve(msg.LOAD_SCENE, self._load_scene)
+        self.serve(msg.PUSH, self._push)
+
+    def on_cleanup(self) -> None:
+        lock = getattr(self, "_lock", None)
+        if lock is None:
+            return
+        with lock:
+            self._close_recording()
+
+    def health_detail(self) -> dict[str, str]:
+        world, recorder = self.world, self._recorder
+        scene = world.scene
+        return {
+            "time": f"{world.time:.3f}",
+            "blocks": ",".join(b.name for b in scene.blocks),
+            "bins": ",".join(b.name for b in scene.bins),
+            "obstacles": ",".join(o.name for o in scene.obstacles),
+            "recording": str(recorder.path) if recorder is not None else ("on" if self._record else "off"),
+        }
+
+    # ---------------------------------------------------------------------------- recording
+
+    def _recording(self) -> Recorder | None:
+        """The episode's recorder, opened on first use; None when recording is off or failed."""
+        if not self._record:
+            return None
+        if self._recorder is None:
+            try:
+                from logos_talos.recording import Recorder
+
+                stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S.%fZ")
+                path = self._recordings / f"talos-{stamp}.rrd"
+                self._recorder = Recorder(path, app_id="logos-talos")
+                self._recorder.log_state(self.world.layout, self.world.data, "world")
+                log.info("recording to %s", path)
+            except Exception:
+                log.exception("cannot record; going on without recordings")
+                self._record = False
+                self._recorder = None
+        return self._recorder
+
+    def _flush(self, recorder: Recorder | None) -> None:
+        if recorder is not None:
+            try:
+                recorder.stream.flush()
+            except Exception:
+                log.exception("flushing the recording failed")
+
+    def _close_recording(self) -> None:
+        recorder, self._recorder = self._recorder, None
+        if recorder is not None:
+            try:
+                recorder.close()
+            except Exception:
+                log.exception("closing the recording failed")
+
+    # ---------------------------------------------------------------------------- handlers
+
+    def _execute(self, req: msg.Execute) -> msg.Executed:
+        with self._lock:
+            recorder = self._recording()
+            outcome = self.world.execute(req.step, recorder=recorder)
+            self._flush(recorder)
+            # published under the lock, so events come in the order the steps ran
+            self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
+                state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
+        return msg.Executed(outcome=outcome)
+
+    def _simulate(self, req: msg.Simulate) -> msg.Simulated:
+        with self._lock:
+            recorder = self._recording()
+            rollout_id = req.rollout_id or f"r{next(self._rollouts)}"
+            result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id)
+            self._flush(recorder)
+            if result.outcomes:
+                last = result.outcomes[-1]
+                self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
+                    state=last.observed, source="imagined", step=last.step, success=result.success,
+                    rollout_id=result.rollout_id))
+        return msg.Simulated(result=result)
+
+    def _observe(self, _: msg.Observe) -> msg.Observation:
+        with self._lock:
+            return msg.Observation(state=self.world.observe())
+
+    def _reset(self, _: msg.Reset) -> msg.Observation:
+        with self._lock:
+            self._close_recording()
+            return msg.Observation(state=self.world.reset())
+
+    def _load_scene(self, req: msg.LoadScene) -> msg.Observation:
+        if req.from_hcg == (req.scene is not None):
+            raise BadRequest("give either a scene or from_hcg=true, not both and not neither", path="$.scene")
+        ignored: tuple[str, ...] = ()
+        if req.from_hcg:
+            scene, ignored = self._scene_from_hcg()
+        else:
+            scene = req.scene
+        return self.load(scene, ignored)
+
+    def load(self, scene: SceneSpec, ignored: tuple[str, ...] = ()) -> msg.Observation:
+        """Replace the world by ``scene`` in its initial state (a new episode)."""
+        try:
+            world = World(scene)  # built outside the lock: the current world serves on meanwhile
+        except ValueError as exc:
+            raise BadRequest(f"the scene cannot be built: {exc}") from exc
+        with self._lock:
+            self._close_recording()
+            self.world = world
+            state = world.observe()
+        log.info("loaded a scene of %d blocks, %d bins, %d obstacles%s", len(scene.blocks), len(scene.bins),
+                 len(scene.obstacles), f"; left out: {'; '.join(ignored)}" if ignored else "")
+        return msg.Observation(state=state, scene=world.scene, ignored=ignored)
+
+    def _scene_from_hcg(self) -> tuple[SceneSpec, tuple[str, ...]]:
+        try:
+            graph = self.bus.call(hmsg.GET_ENTITIES, hmsg.GetEntities())
+        except Unavailable as exc:
+            raise Unavailable(f"cannot build the scene from the graph: hcg-store is unavailable ({exc})",
+                              service=hmsg.SERVICE) from exc
+        except LogosError as exc:
+            raise Unavailable(f"cannot build the scene from the graph: hcg-store failed ({exc})",
+                              service=hmsg.SERVICE) from exc
+        built = graph_scene(graph.nodes, graph.rels)
+        return built.scene, built.ignored
+
+    def _push(self, req: msg.Push) -> msg.Observation:
+        if (req.force is None) == (req.displacement is None):
+            raise BadRequest("give exactly one of displacement or force", path="$.displacement")
+        with self._lock:
+            if req.body not in self.world.layout.blocks:
+                raise NotFound(f"{req.body!r} is not a block of the scene; blocks: "
+                               f"{', '.join(b.name for b in self.world.scene.blocks)}", name=req.body)
+            recorder = self._recording()
+            state = self.world.apply_push(req.body, force=req.force, displacement=req.displacement,
+                                          duration_s=req.duration_s, max_force=req.max_force,
+                                          settle_s=req.settle_s, recorder=recorder)
+            self._flush(recorder)
+            self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
+        return msg.Observation(state=state)
+
+
+def main() -> int:
+    return run_node(TalosNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

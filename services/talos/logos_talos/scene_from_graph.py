@@ -1,0 +1,321 @@
+"""The simulated scene of the HCG's entities: what hcg-store's ``GET_ENTITIES`` returns, as a `SceneSpec`.
+
+An Entity node becomes a body of the kind of its most specific known Concept, found by following
+IS_A links upwards (an entity of a Concept ``Cube`` IS_A ``Block`` is a block):
+
+========== ============================================================================================
+Block      a free box; ``position_x``/``position_y`` required, ``position_z`` (its centre) defaults to
+           resting on the table; ``size_*``, ``mass``, ``friction``, ``colour`` optional
+Bin        an open box; position required (``position_z`` is the centre of the whole bin, as in the
+           domain file, and defaults to standing on the table); ``size_*``, ``colour`` optional
+Table /    the table (at most one); everything optional
+Surface
+Gripper    the gripper (at most one); ``friction`` is the finger pads'; its position is its home when
+           the graph has no ``home`` pose
+Pose       only ``home`` (the gripper's home: ``position_*`` required); other poses are left out
+Obstacle   a static box; position and all three sizes required
+Camera     a fixed camera (at most one); ``position_*`` optional, it looks at the table's centre
+========== ============================================================================================
+
+Entities of other types (a Cup, a Sensor that is not a camera, no type at all) are left out, each
+with a one-line reason. A required property that is missing, or any value that is not usable (not a
+number, not positive, an unknown colour, a name a scene cannot use) raises `InvalidEntity`, a
+`BadRequest` that names the entity and the property. Geometry is in metres and kilograms, world frame,
+z up; ``size_*`` are full extents; ``friction`` is the sliding coefficient.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Mapping
+from typing import NamedTuple
+
+import msgspec
+
+from logos_shared.errors import BadRequest
+from logos_shared.graph import NodeRecord, RelRecord
+from logos_shared.world import (
+    HOME,
+    BinSpec,
+    BlockSpec,
+    CameraSpec,
+    GripperSpec,
+    ObstacleSpec,
+    Pose,
+    Rgba,
+    SceneSpec,
+    TableSpec,
+    validated,
+)
+
+#: Concept name -> the kind of body it becomes.
+KINDS: dict[str, str] = {
+    "Block": "block",
+    "Bin": "bin",
+    "Table": "table",
+    "Surface": "table",
+    "Gripper": "gripper",
+    "Pose": "pose",
+    "Obstacle": "obstacle",
+    "Camera": "camera",
+}
+
+#: colour names of the graph -> RGBA. ``#rrggbb`` is accepted as well.
+COLOURS: dict[str, Rgba] = {
+    "red": (0.85, 0.1, 0.1, 1.0),
+    "green": (0.1, 0.7, 0.2, 1.0),
+    "blue": (0.1, 0.2, 0.85, 1.0),
+    "yellow": (0.9, 0.8, 0.1, 1.0),
+    "orange": (0.95, 0.5, 0.1, 1.0),
+    "purple": (0.5, 0.2, 0.7, 1.0),
+    "pink": (0.95, 0.5, 0.7, 1.0),
+    "cyan": (0.1, 0.75, 0.8, 1.0),
+    "magenta": (0.8, 0.1, 0.7, 1.0),
+    "brown": (0.55, 0.42, 0.3, 1.0),
+    "black": (0.05, 0.05, 0.05, 1.0),
+    "white": (0.95, 0.95, 0.95, 1.0),
+    "grey": (0.5, 0.5, 0.5, 1.0),
+    "light_grey": (0.75, 0.75, 0.75, 1.0),
+    "dark_grey": (0.25, 0.25, 0.25, 1.0),
+}
+for _name in [n for n in COLOURS if "grey" in n]:
+    COLOURS[_name.replace("grey", "gray")] = COLOURS[_name]
+
+_HEX = re.compile(r"^#([0-9a-fA-F]{6})$")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_AXES = "xyz"
+
+
+class InvalidEntity(BadRequest):
+    """An entity of the graph cannot become part of the scene; ``entity`` and ``property`` say where."""
+
+    def __init__(self, entity: str, prop: str, problem: str) -> None:
+        super().__init__(f"entity {entity!r}, property {prop!r}: {problem}", entity=entity, property=prop)
+        self.entity = entity
+        self.property = prop
+
+
+class GraphScene(NamedTuple):
+    scene: SceneSpec
+    #: one line per entity left out, saying why.
+    ignored: tuple[str, ...]
+
+
+class _Entity:
+    """One Entity node's name and properties, with typed, checked accessors."""
+
+    def __init__(self, node: NodeRecord, concepts: tuple[str, ...]) -> None:
+        self.props: Mapping[str, object] = node.properties
+        self.concepts = concepts
+        name = self.props.get("name")
+        if not isinstance(name, str) or not name:
+            raise InvalidEntity(node.uuid, "name", "missing: an entity needs a name")
+        if not _NAME.match(name):
+            raise InvalidEntity(name, "name", "must be a letter or _ followed by letters, digits or _")
+        self.name = name
+
+    def number(self, prop: str, default: float | None = None, *, positive: bool = False,
+               non_negative: bool = False) -> float:
+        raw = self.props.get(prop)
+        if raw is None:
+            if default is None:
+                raise InvalidEntity(self.name, prop, "missing")
+            return default
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise InvalidEntity(self.name, prop, f"must be a number, not {raw!r}")
+        value = float(raw)
+        if not math.isfinite(value):
+            raise InvalidEntity(self.name, prop, f"must be finite, not {raw!r}")
+        if positive and value <= 0:
+            raise InvalidEntity(self.name, prop, f"must be positive, not {raw!r}")
+        if non_negative and value < 0:
+            raise InvalidEntity(self.name, prop, f"must not be negative, not {raw!r}")
+        return value
+
+    def vector(self, stem: str, default: tuple[float | None, float | None, float | None], *,
+               positive: bool = False) -> tuple[float, float, float]:
+        """``<stem>_x``, ``_y``, ``_z``; a None default makes that axis required."""
+        x, y, z = (self.number(f"{stem}_{a}", d, positive=positive) for a, d in zip(_AXES, default))
+        return (x, y, z)
+
+    def has(self, prop: str) -> bool:
+        return self.props.get(prop) is not None
+
+    def colour(self, default: Rgba) -> Rgba:
+        raw = self.props.get("colour")
+        if raw is None:
+            return default
+        if not isinstance(raw, str):
+            raise InvalidEntity(self.name, "colour", f"must be a colour name, not {raw!r}")
+        key = raw.strip().lower().replace(" ", "_").replace("-", "_")
+        if key in COLOURS:
+            return COLOURS[key]
+        match = _HEX.match(raw.strip())
+        if match:
+            h = match.group(1)
+            r, g, b = (int(h[i : i + 2], 16) / 255 for i in (0, 2, 4))
+            return (r, g, b, 1.0)
+        raise InvalidEntity(self.name, "colour",
+                            f"unknown colour {raw!r}; known: {', '.join(sorted(COLOURS))} or #rrggbb")
+
+    def friction(self, default: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not self.has("friction"):
+            return default
+        return (self.number("friction", non_negative=True), default[1], default[2])
+
+
+def _types(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> tuple[dict[str, NodeRecord], dict[str, list[str]]]:
+    by_uuid = {n.uuid: n for n in nodes}
+    parents: dict[str, list[str]] = {}
+    for rel in rels:
+        if rel.type == "IS_A":
+            parents.setdefault(rel.start, []).append(rel.end)
+    return by_uuid, parents
+
+
+def _concept_name(node: NodeRecord | None) -> str | None:
+    if node is None or "Concept" not in node.labels:
+        return None
+    name = node.properties.get("name")
+    return name if isinstance(name, str) else None
+
+
+def _kind_of(entity: NodeRecord, by_uuid: dict[str, NodeRecord], parents: dict[str, list[str]]) -> tuple[str | None, tuple[str, ...]]:
+    """(kind, direct Concept names): the kind of the nearest known Concept up the IS_A links."""
+    direct = tuple(n for n in (_concept_name(by_uuid.get(u)) for u in parents.get(entity.uuid, ())) if n)
+    seen = {entity.uuid}
+    level = [entity.uuid]
+    while level:
+        nxt = [p for u in level for p in parents.get(u, ()) if p not in seen]
+        seen.update(nxt)
+        kinds = {KINDS[n] for n in (_concept_name(by_uuid.get(u)) for u in nxt) if n in KINDS}
+        if len(kinds) > 1:
+            name = entity.properties.get("name", entity.uuid)
+            raise InvalidEntity(str(name), "IS_A", f"is of several kinds at once: {', '.join(sorted(kinds))}")
+        if kinds:
+            return kinds.pop(), direct
+        level = nxt
+    return None, direct
+
+
+def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> GraphScene:
+    """The scene of the Entity nodes among ``nodes`` (typed by ``rels``' IS_A links), and what was left out."""
+    by_uuid, parents = _types(nodes, rels)
+    groups: dict[str, list[_Entity]] = {k: [] for k in set(KINDS.values())}
+    ignored: list[str] = []
+    for node in sorted(by_uuid.values(), key=lambda n: str(n.properties.get("name", n.uuid))):
+        if "Entity" not in node.labels:
+            continue
+        kind, direct = _kind_of(node, by_uuid, parents)
+        entity = _Entity(node, direct)
+        if kind is None:
+            why = f"its type {', '.join(direct)} is not simulated" if direct else "it has no type (no IS_A Concept)"
+            ignored.append(f"{entity.name}: {why}")
+            continue
+        groups[kind].append(entity)
+
+    for kind in ("table", "gripper", "camera"):
+        if len(groups[kind]) > 1:
+            names = ", ".join(e.name for e in groups[kind])
+            raise InvalidEntity(groups[kind][1].name, "IS_A", f"the scene has room for one {kind}, the graph has {names}")
+
+    table = _table(groups["table"][0]) if groups["table"] else TableSpec()
+    top = table.top_z
+    home_pose = None
+    for pose in groups["pose"]:
+        if pose.name == HOME:
+            home_pose = pose.vector("position", (None, None, None))
+        else:
+            ignored.append(f"{pose.name}: only the gripper's home pose is simulated")
+    gripper = _gripper(groups["gripper"][0], home_pose) if groups["gripper"] else (
+        GripperSpec(home=home_pose) if home_pose is not None else GripperSpec())
+    g = gripper
+    if any(not (lo <= h <= hi) for lo, h, hi in zip(g.reach_min, g.home, g.reach_max)):
+        source = HOME if home_pose is not None else g.name
+        raise InvalidEntity(source, "position", f"{g.home} is outside the gripper's reach {g.reach_min} .. {g.reach_max}")
+
+    _check_names(groups)
+    blocks = tuple(_block(e, top) for e in groups["block"])
+    bins = tuple(_bin(e, top) for e in groups["bin"])
+    obstacles = tuple(_obstacle(e, top) for e in groups["obstacle"])
+    camera = _camera(groups["camera"][0], table) if groups["camera"] else None
+    try:
+        scene = validated(SceneSpec(table=table, blocks=blocks, bins=bins, obstacles=obstacles, gripper=gripper,
+                                    camera=camera))
+    except (msgspec.ValidationError, ValueError) as exc:
+        raise BadRequest(f"the graph's entities do not make a valid scene: {exc}") from exc
+    return GraphScene(scene, tuple(ignored))
+
+
+def scene_from_records(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> SceneSpec:
+    """The scene of the graph's entities (see `graph_scene` for what was left out)."""
+    return graph_scene(nodes, rels).scene
+
+
+def _check_names(groups: dict[str, list[_Entity]]) -> None:
+    """Raise `InvalidEntity` when two bodies share a name, or a body uses a reserved one."""
+    reserved = {"elsewhere"}
+    seen: dict[str, str] = {}
+    for kind, entities in groups.items():
+        if kind == "pose":
+            continue
+        for e in entities:
+            if e.name in reserved or e.name == HOME:
+                raise InvalidEntity(e.name, "name", f"{e.name!r} is reserved and cannot name a {kind}")
+            if e.name in seen:
+                raise InvalidEntity(e.name, "name", f"used by a {seen[e.name]} and a {kind}")
+            seen[e.name] = kind
+
+
+def _table(e: _Entity) -> TableSpec:
+    d = TableSpec()
+    return TableSpec(
+        name=e.name,
+        size=e.vector("size", d.size, positive=True),
+        pose=Pose(e.vector("position", d.pose.position)),
+        rgba=e.colour(d.rgba),
+        friction=e.friction(d.friction),
+    )
+
+
+def _block(e: _Entity, top: float) -> BlockSpec:
+    d = BlockSpec(name="_", pose=Pose((0.0, 0.0, 0.0)))
+    size = e.vector("size", d.size, positive=True)
+    return BlockSpec(
+        name=e.name,
+        pose=Pose(e.vector("position", (None, None, top + size[2] / 2))),
+        size=size,
+        rgba=e.colour(d.rgba),
+        mass=e.number("mass", d.mass, positive=True),
+        friction=e.friction(d.friction),
+    )
+
+
+def _bin(e: _Entity, top: float) -> BinSpec:
+    d = BinSpec(name="_", pose=Pose((0.0, 0.0, 0.0)))
+    size = e.vector("size", d.size, positive=True)
+    x, y, z = e.vector("position", (None, None, top + size[2] / 2))
+    if 2 * d.wall >= min(size[0], size[1]) or d.wall >= size[2]:
+        raise InvalidEntity(e.name, "size", f"{size} is too small for a bin with {d.wall} m walls")
+    return BinSpec(name=e.name, pose=Pose((x, y, z - size[2] / 2)), size=size, rgba=e.colour(d.rgba))
+
+
+def _obstacle(e: _Entity, top: float) -> ObstacleSpec:
+    size = e.vector("size", (None, None, None), positive=True)
+    default = ObstacleSpec(name="_", pose=Pose((0.0, 0.0, 0.0)), size=(1.0, 1.0, 1.0))
+    return ObstacleSpec(name=e.name, pose=Pose(e.vector("position", (None, None, top + size[2] / 2))),
+                        size=size, rgba=e.colour(default.rgba))
+
+
+def _gripper(e: _Entity, home: tuple[float, float, float] | None) -> GripperSpec:
+    d = GripperSpec()
+    if home is None:
+        home = e.vector("position", d.home) if any(e.has(f"position_{a}") for a in _AXES) else d.home
+    return GripperSpec(name=e.name, home=home, finger_friction=e.friction(d.finger_friction))
+
+
+def _camera(e: _Entity, table: TableSpec) -> CameraSpec:
+    d = CameraSpec()
+    look_at = (table.pose.position[0], table.pose.position[1], table.top_z)
+    return CameraSpec(name=e.name, position=e.vector("position", d.position), look_at=look_at)

@@ -1,0 +1,123 @@
+"""Requests, replies and events of talos, the service that owns the simulated physical world.
+
+The world's own data types (`SceneSpec`, `Step`, `ObservedState`, `StepOutcome`, `RolloutResult`, the
+typed step failures) live in `logos_shared.world`; here they travel as fields of tagged messages.
+A step that cannot run (unknown schema, unknown entity, wrong argument types, ...) is not a bus
+error: it comes back as a failed `StepOutcome` with a typed ``failure``. Bus errors are for requests
+that cannot be decoded (``BadRequest`` naming the field), a push on a body that is not a block
+(``NotFound``) and a scene that hcg-store cannot provide (``Unavailable``, ``BadRequest``).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import msgspec
+
+from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
+from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
+
+SERVICE = "talos"
+
+Seconds = Annotated[float, msgspec.Meta(gt=0, le=60)]
+Newtons = Annotated[float, msgspec.Meta(gt=0, le=50)]
+
+
+# acting ----------------------------------------------------------------------------------------
+class Execute(Message, tag="execute"):
+    """Run one grounded step on the real (simulated) world."""
+
+    step: Step
+
+
+class Executed(Message, tag="executed"):
+    outcome: StepOutcome
+
+
+class Simulate(Message, tag="simulate"):
+    """Rehearse steps on a copy of the current world; the world itself is not touched.
+
+    The rollout stops at the first failed step. ``rollout_id`` names it in recordings and events;
+    talos picks one when it is empty.
+    """
+
+    steps: tuple[Step, ...]
+    rollout_id: str = ""
+
+
+class Simulated(Message, tag="simulated"):
+    result: RolloutResult
+
+
+# observing and setting up ----------------------------------------------------------------------
+class Observe(Message, tag="observe"):
+    """The current state of the world: poses, contacts and the facts derived from geometry."""
+
+
+class Reset(Message, tag="reset"):
+    """Put the current scene back in its initial state."""
+
+
+class LoadScene(Message, tag="load_scene"):
+    """Build the world from ``scene``, or from hcg-store's entities when ``from_hcg`` is true.
+
+    Give exactly one of the two. The world starts in the scene's initial state.
+    """
+
+    scene: SceneSpec | None = None
+    from_hcg: bool = False
+
+
+class Observation(Message, tag="observation"):
+    """The world's state; after `LoadScene` also the scene built and the entities it left out."""
+
+    state: ObservedState
+    scene: SceneSpec | None = None
+    #: one line per graph entity that was not put in the scene, saying why (``LoadScene(from_hcg)``).
+    ignored: tuple[str, ...] = ()
+
+
+class Push(Message, tag="push"):
+    """An external disturbance of a block (the "surprise" scenario), applied through physics.
+
+    Give exactly one of ``displacement`` (drive the block by dx, dy metres along its support, with a
+    force of at most ``max_force``) or ``force`` (a constant force in newtons, world frame, for
+    ``duration_s``). The world then settles for ``settle_s`` before the observation is taken.
+    """
+
+    body: str
+    displacement: tuple[float, float] | None = None
+    force: tuple[float, float, float] | None = None
+    duration_s: Seconds = 0.3
+    max_force: Newtons = 3.0
+    settle_s: Seconds = 1.0
+
+
+# events ----------------------------------------------------------------------------------------
+class WorldSample(Message, tag="world_sample"):
+    """A state of the world: after an executed step or a push, or at the end of an imagined rollout."""
+
+    state: ObservedState
+    source: Literal["executed", "imagined", "pushed"]
+    #: the step that led to this state (the last one run, for a rollout); None after a push.
+    step: Step | None = None
+    success: bool = True
+    #: the rollout this state was imagined in (``source == "imagined"``).
+    rollout_id: str = ""
+
+
+HEALTH = health_endpoint(SERVICE)
+EXECUTE = Endpoint(SERVICE, "execute", Execute, Executed)
+SIMULATE = Endpoint(SERVICE, "simulate", Simulate, Simulated)
+OBSERVE = Endpoint(SERVICE, "observe", Observe, Observation)
+RESET = Endpoint(SERVICE, "reset", Reset, Observation)
+LOAD_SCENE = Endpoint(SERVICE, "load_scene", LoadScene, Observation)
+PUSH = Endpoint(SERVICE, "push", Push, Observation)
+
+WORLD_STATES = Topic("world/states", WorldSample)
+
+Request = Execute | Simulate | Observe | Reset | LoadScene | Push
+Reply = Executed | Simulated | Observation
+
+ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH)
+TOPICS = (WORLD_STATES,)

@@ -1,0 +1,190 @@
+"""The Hybrid Causal Graph across processes: hcg-store on the real Neo4j and Milvus Lite, the validator
+guarding every commit, `logos ontology load`, typed reads and semantic search."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import uuid as uuid_mod
+
+import neo4j
+import pytest
+
+from logos_shared.errors import BadRequest, NotFound, Unavailable
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange, NodeRecord, RelRecord
+from logos_shared.messages import hcg_store as hcg
+from logos_shared.ontology import default_domain_path, domain_uuid, load_domain
+
+
+def uid() -> str:
+    return str(uuid_mod.uuid4())
+
+
+def node_count(config) -> int:
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        records, _, _ = driver.execute_query("MATCH (n) RETURN count(n) AS c")
+        return records[0]["c"]
+
+
+@pytest.fixture(scope="module")
+def loaded(config, hcg_services):
+    """The pick-and-place domain loaded through `logos ontology load`, as a user would."""
+    result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "loaded pick_and_place.ttl" in result.stdout
+    return load_domain(default_domain_path())
+
+
+def entity_uuid(change: GraphChange, name: str) -> str:
+    return next(n.uuid for n in change.upsert_nodes if n.properties.get("name") == name and "Entity" in n.labels)
+
+
+def concept_uuid(change: GraphChange, name: str) -> str:
+    return next(n.uuid for n in change.upsert_nodes if n.properties.get("name") == name and "Concept" in n.labels)
+
+
+def test_ontology_load_is_idempotent(config, loaded):
+    before = node_count(config)
+    again = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "--json", "ontology", "load"],
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0, again.stderr
+    assert node_count(config) == before
+    assert before >= len(loaded.upsert_nodes)
+
+
+def test_domain_model_for_the_planner(bus, loaded):
+    reply = bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel(), timeout=10)
+    model = reply.model
+    assert {s.name for s in model.schemas} >= {"MoveToPreGrasp", "Grasp", "MoveToPlace",
+                                              "MoveToPlaceViaWaypoint", "Release"}
+    grasp = next(s for s in model.schemas if s.name == "Grasp")
+    assert [p.type for p in grasp.parameters] == ["Gripper", "Block", "Surface"]
+    assert Fact("on", ("?b", "?s")) in grasp.deletes and Fact("holding", ("?g", "?b")) in grasp.causes
+    move = next(s for s in model.schemas if s.name == "MoveToPreGrasp")
+    assert ("?from", "?b") in move.distinct
+    kinds = {e.name: e.type for e in model.entities}
+    assert kinds["red_block"] == "Block" and kinds["gripper"] == "Gripper"
+    parents = {t.name: t.parent for t in model.types}
+    assert parents["Block"] == "Place"
+    assert {Fact("on", ("red_block", "table")), Fact("arm_at", ("gripper", "home")),
+            Fact("gripper_empty", ("gripper",))} <= set(model.facts)
+
+
+def test_typed_reads(bus, loaded):
+    red = entity_uuid(loaded, "red_block")
+    node = bus.call(hcg.GET_NODE, hcg.GetNode(uuid=red)).node
+    assert node.properties["colour"] == "red" and node.labels == ("Entity",)
+    hood = bus.call(hcg.GET_NEIGHBOURHOOD, hcg.GetNeighbourhood(uuid=red, depth=1))
+    assert any(r.type == "HAS_STATE" and r.start == red for r in hood.rels)
+    states = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity="red_block")).facts
+    assert states == (Fact("on", ("red_block", "table")),)
+    causes = bus.call(hcg.FIND_CAUSES, hcg.FindCauses(state=Fact("in", ("red_block", "target_bin")))).processes
+    assert [p.properties["name"] for p in causes] == ["Release"]
+    required = bus.call(hcg.GET_REQUIREMENTS, hcg.GetRequirements(process=causes[0].uuid)).facts
+    assert {f.predicate for f in required} == {"holding", "arm_at"}
+    entities = bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
+    names = {n.properties["name"] for n in entities.nodes if "Entity" in n.labels}
+    assert {"red_block", "blue_block", "green_block", "target_bin", "table", "gripper"} <= names
+
+
+def test_unknown_ids_and_malformed_requests(bus, loaded):
+    ghost = uid()
+    with pytest.raises(NotFound, match=ghost):
+        bus.call(hcg.GET_NODE, hcg.GetNode(uuid=ghost))
+    with pytest.raises(NotFound, match="no entity named 'unicorn'"):
+        bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity="unicorn"))
+    with pytest.raises(BadRequest) as info:
+        bus.call(hcg.GET_NODE, hcg.GetNode(uuid="not-a-uuid"))
+    assert info.value.detail["path"] == "$.uuid"
+
+
+def test_invalid_change_is_rejected_and_writes_nothing(config, bus, loaded):
+    before = node_count(config)
+    process = NodeRecord(uid(), ("Process", "PlanStep"), {"name": "bad step", "action": "Grasp"})
+    camera = entity_uuid(loaded, "camera")
+    change = GraphChange(
+        upsert_nodes=(process,),
+        upsert_rels=(RelRecord("PERFORMED_BY", process.uuid, camera),),
+    )
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
+    assert isinstance(reply, hcg.Rejected)
+    paths = {v.path for v in reply.violations if v.focus_node == process.uuid}
+    assert {"REQUIRES", "CAUSES"} <= paths
+    assert node_count(config) == before
+    with pytest.raises(NotFound):
+        bus.call(hcg.GET_NODE, hcg.GetNode(uuid=process.uuid))
+
+
+def test_labels_outside_the_allow_list_are_rejected(bus, loaded):
+    robot = NodeRecord(uid(), ("Entity", "Robot"), {"name": "r2"})
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(robot,))), timeout=30)
+    assert isinstance(reply, hcg.Rejected)
+    assert any("Robot" in v.message for v in reply.violations)
+
+
+def test_dangling_reference_is_rejected(bus, loaded):
+    state = NodeRecord(uid(), ("State",), {"name": "on(x, y)", "predicate": "on", "args": ["x", "y"]})
+    change = GraphChange(upsert_nodes=(state,), upsert_rels=(RelRecord("HAS_STATE", uid(), state.uuid),))
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
+    assert isinstance(reply, hcg.Rejected)
+
+
+def test_commit_indexes_searches_and_deletes(bus, loaded):
+    events = []
+    got = threading.Event()
+    mug = NodeRecord(uid(), ("Entity",), {"name": "blue_mug", "colour": "blue",
+                                          "description": "A blue ceramic mug on the shelf."})
+    cup = concept_uuid(loaded, "Cup")
+    change = GraphChange(upsert_nodes=(mug,), upsert_rels=(RelRecord("IS_A", mug.uuid, cup),))
+    with bus.subscribe(hcg.CHANGES, lambda ev: (events.append(ev), got.set())):
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="test"), timeout=30)
+        assert isinstance(reply, hcg.Committed), reply
+        assert got.wait(5)
+    assert events[0].change_id == reply.change_id and mug.uuid in events[0].upserted
+
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="a coffee cup", limit=3, labels=("Entity",))).hits
+    assert hits[0].uuid == mug.uuid
+    concepts = bus.call(hcg.SEARCH, hcg.Search(text="mug", limit=1, labels=("Concept",))).hits
+    assert concepts[0].name == "Cup"
+
+    delete = GraphChange(delete_nodes=(mug.uuid,), delete_rels=(RelRecord("IS_A", mug.uuid, cup),))
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=delete), timeout=30), hcg.Committed)
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="a blue ceramic mug", limit=5)).hits
+    assert mug.uuid not in {h.uuid for h in hits}
+
+
+def test_resync_repairs_drift(config, bus, loaded):
+    stray = uid()
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        driver.execute_query("CREATE (:Node:Concept {uuid: $u, name: 'Teapot', description: 'a teapot for tea'})",
+                             u=stray)
+    try:
+        before = bus.call(hcg.SEARCH, hcg.Search(text="teapot", limit=3)).hits
+        assert stray not in {h.uuid for h in before}
+        result = bus.call(hcg.RESYNC, hcg.Resync(), timeout=120)
+        assert result.embedded >= 1 and result.total == node_count(config)
+        after = bus.call(hcg.SEARCH, hcg.Search(text="teapot", limit=3)).hits
+        assert after[0].uuid == stray
+    finally:
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            driver.execute_query("MATCH (n {uuid: $u}) DELETE n", u=stray)
+        bus.call(hcg.RESYNC, hcg.Resync(), timeout=120)
+
+
+def test_commit_without_the_validator_writes_nothing(config, bus, loaded, hcg_services):
+    validator = hcg_services["validator"]
+    validator.stop()
+    try:
+        before = node_count(config)
+        lonely = NodeRecord(uid(), ("Concept",), {"name": "Lonely"})
+        with pytest.raises(Unavailable, match="validator"):
+            bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(lonely,))), timeout=30)
+        assert node_count(config) == before
+    finally:
+        from conftest import ServiceProcess, _wait_present
+
+        hcg_services["validator"] = ServiceProcess(["-m", "logos_validator.node"], validator.log)
+        _wait_present(config, "validator", hcg_services["validator"])
