@@ -200,6 +200,14 @@ def rel_statement_iri(rel_type: str, start: str, end: str) -> URIRef:
     return URIRef(f"{REL_IRI_PREFIX}{rel_type}:{start}:{end}")
 
 
+STATE_UUID_NAMESPACE = uuid_mod.UUID("5b0f3c1e-2a4d-4e8f-9c6b-7d1a2e3f4b5c")
+
+
+def state_uuid(fact: Fact) -> str:
+    """The uuid of the State node of a ground fact: one node per fact, whoever writes it."""
+    return str(uuid_mod.uuid5(STATE_UUID_NAMESPACE, str(fact)))
+
+
 def domain_uuid(iri: str) -> str:
     """The stable uuid5 given to a domain node that has no explicit logos:uuid."""
     return str(uuid_mod.uuid5(DOMAIN_UUID_NAMESPACE, iri))
@@ -343,6 +351,10 @@ def rdf_to_records(graph: Graph, ontology: Ontology | None = None) -> tuple[tupl
             uuids[s] = str(explicit)
         elif iri_uuid(s) is not None:
             uuids[s] = iri_uuid(s)  # type: ignore[assignment]
+        elif labels[s] == {"State"} and graph.value(s, LOGOS.predicate) is not None:
+            args = graph.value(s, LOGOS.args)
+            arg_list = [str(a) for a in _value(graph, args)] if args is not None else []
+            uuids[s] = state_uuid(Fact(str(graph.value(s, LOGOS.predicate)), tuple(arg_list)))
         else:
             uuids[s] = domain_uuid(str(s))
 

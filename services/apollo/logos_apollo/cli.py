@@ -101,9 +101,145 @@ def cmd_ontology_load(args, out: Output) -> int:
     return EXIT_OK
 
 
+def _bus():
+    from logos_shared.bus import Bus
+
+    return Bus(load_config().bus)
+
+
 def cmd_demo(args, out: Output) -> int:
-    out.error("the pick-and-place demo is not available yet: its services (sophia, talos, hermes) are being built")
+    from logos_apollo.demo import SCENARIOS, Demo
+
+    scenario = SCENARIOS[args.scenario]
+    ok = Demo(load_config(), out, use_language=not args.formal).run(scenario)
+    if ok:
+        out.say(f"[bold green]scenario {scenario.name}: success[/]")
+        return EXIT_OK
+    out.error(f"scenario {scenario.name} did not succeed")
     return EXIT_FAILED
+
+
+def _goal_from(args, bus, out: Output):
+    from logos_apollo.client import parse_goal
+
+    if args.formal:
+        return parse_goal(args.request)
+    from logos_apollo.language import understand
+
+    return understand(bus, args.request, out, assume_yes=args.yes)
+
+
+def _achieve(args, out: Output, execute: bool) -> int:
+    from logos_apollo.client import GoalFollower
+    from logos_apollo.demo import Demo
+
+    with _bus() as bus:
+        goal = _goal_from(args, bus, out)
+        if goal is None:
+            return EXIT_FAILED
+        shower = Demo(load_config(), out)
+        final = "unknown"
+        with GoalFollower(bus) as follower:
+            follower.achieve(goal, request="" if args.formal else args.request, execute=execute)
+            for event in follower.events(args.timeout):
+                shower.show(event)
+                if event.stage in ("achieved", "failed"):
+                    final = event.stage
+                if not execute and event.stage == "imagined" and event.message.startswith("rehearsal succeeded"):
+                    final = "rehearsed"
+    return EXIT_OK if final in ("achieved", "rehearsed") else EXIT_FAILED
+
+
+def cmd_goal(args, out: Output) -> int:
+    return _achieve(args, out, execute=True)
+
+
+def cmd_plan(args, out: Output) -> int:
+    return _achieve(args, out, execute=False)
+
+
+def cmd_why(args, out: Output) -> int:
+    from logos_shared.messages import sophia
+
+    with _bus() as bus:
+        if args.before is not None:
+            if args.step is None:
+                out.error("--before needs a STEP: logos why PLAN STEP_A --before STEP_B")
+                return EXIT_USAGE
+            reply = bus.call(sophia.EXPLAIN_ORDER, sophia.ExplainOrder(plan_id=args.plan, before=args.step,
+                                                                       after=args.before))
+            answers = [reply.answer]
+        elif args.step is not None:
+            reply = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=args.step))
+            answers = [reply.answer]
+        else:
+            first = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=0))
+            answers = [first.answer] + [
+                bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=i)).answer
+                for i in range(1, len(first.plan.steps))
+            ]
+            reply = first
+        from logos_apollo.language import render
+
+        sentences = [line for answer in answers for line in render(bus, reply.plan, answer)]
+    out.data({"plan": reply.plan, "answers": answers, "sentences": sentences})
+    for line in sentences:
+        out.say(line)
+    return EXIT_OK
+
+
+def cmd_state(args, out: Output) -> int:
+    from logos_shared.messages import hcg_store as hcg
+
+    with _bus() as bus:
+        facts = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity=args.entity or "")).facts
+    out.data({"entity": args.entity, "facts": [str(f) for f in facts]})
+    out.table(f"current state of {args.entity or 'the world'}", ["fact"], [[str(f)] for f in facts])
+    return EXIT_OK
+
+
+def cmd_plans(args, out: Output) -> int:
+    from logos_shared.messages import hcg_store as hcg
+
+    with _bus() as bus:
+        plans = bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes
+    out.data({"plans": plans})
+    rows = [[p.uuid, str(p.properties.get("status", "")), ", ".join(map(str, p.properties.get("goal", []))),
+             str(p.properties.get("created_at", ""))] for p in plans]
+    out.table("plans", ["plan", "status", "goal", "created"], rows)
+    return EXIT_OK
+
+
+def cmd_scene_load(args, out: Output) -> int:
+    from logos_shared.messages import talos
+    from logos_shared.world import SceneSpec
+
+    path = Path(args.file)
+    try:
+        raw = path.read_bytes()
+        scene = (msgspec.toml.decode(raw, type=SceneSpec) if path.suffix == ".toml"
+                 else msgspec.json.decode(raw, type=SceneSpec))
+    except (OSError, msgspec.DecodeError) as exc:
+        out.error(f"cannot read the scene {path}: {exc}")
+        return EXIT_USAGE
+    with _bus() as bus:
+        obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(scene=scene), timeout=60)
+    out.data(obs)
+    out.say(f"scene loaded: {', '.join(sorted(obs.state.poses))}")
+    out.say("facts: " + ", ".join(map(str, obs.state.facts)))
+    return EXIT_OK
+
+
+def cmd_query(args, out: Output) -> int:
+    from logos_shared.messages import hcg_store as hcg
+
+    with _bus() as bus:
+        result = bus.call(hcg.QUERY, hcg.Query(cypher=args.cypher, limit=args.limit), timeout=30)
+    out.data(result)
+    out.table("query", list(result.columns), [list(r) for r in result.rows])
+    if result.truncated:
+        out.say(f"[yellow](first {args.limit} rows)[/]")
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -123,7 +259,36 @@ def build_parser() -> argparse.ArgumentParser:
     load.add_argument("--domain", default="pick_and_place", help="a domain name in ontology/domains or a .ttl path")
     load.set_defaults(run=cmd_ontology_load)
     demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
+    demo.add_argument("--scenario", default="pick-and-place",
+                      choices=["pick-and-place", "obstacle", "surprise", "impossible", "service-down"])
+    demo.add_argument("--formal", action="store_true", help="send the formal goal, not the sentence")
     demo.set_defaults(run=cmd_demo)
+    for name, fn, text in (("goal", cmd_goal, "understand a request and achieve it, with live progress"),
+                           ("plan", cmd_plan, "understand a request, plan and rehearse it; do not execute")):
+        cmd = sub.add_parser(name, help=text)
+        cmd.add_argument("request", help='e.g. "put the red block in the bin"')
+        cmd.add_argument("--formal", action="store_true", help="the request is a formal goal: in(red_block, target_bin)")
+        cmd.add_argument("-y", "--yes", action="store_true", help="do not ask for confirmation")
+        cmd.add_argument("--timeout", type=float, default=120.0, help="seconds without progress before giving up")
+        cmd.set_defaults(run=fn)
+    why = sub.add_parser("why", help="explain a plan's steps and orderings by their causal links")
+    why.add_argument("plan", help="plan id")
+    why.add_argument("step", nargs="?", type=int, help="step index (all steps when omitted)")
+    why.add_argument("--before", type=int, metavar="STEP_B", help="why STEP comes before STEP_B")
+    why.set_defaults(run=cmd_why)
+    state = sub.add_parser("state", help="the current state of an entity, or of the world")
+    state.add_argument("entity", nargs="?")
+    state.set_defaults(run=cmd_state)
+    sub.add_parser("plans", help="the plans in the HCG, newest first").set_defaults(run=cmd_plans)
+    scene = sub.add_parser("scene", help="the simulated world")
+    scene_sub = scene.add_subparsers(dest="action", required=True, metavar="ACTION")
+    scene_load = scene_sub.add_parser("load", help="load a scene file (TOML or JSON SceneSpec) into talos")
+    scene_load.add_argument("file")
+    scene_load.set_defaults(run=cmd_scene_load)
+    query = sub.add_parser("query", help="a read-only Cypher query against the HCG")
+    query.add_argument("cypher")
+    query.add_argument("--limit", type=int, default=200)
+    query.set_defaults(run=cmd_query)
     return parser
 
 

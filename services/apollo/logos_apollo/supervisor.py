@@ -254,6 +254,20 @@ class Supervisor:
         self._save(state)
         progress(component)
 
+    def restart_service(self, spec: ServiceSpec, bus: Bus) -> Component:
+        """Start a recorded service again (after it stopped or crashed), appending to its log."""
+        state = self.load_state()
+        if state is None:
+            raise StartupError("LOGOS is not running: use 'logos up'")
+        old = next((c for c in state.components if c.name == spec.name), None)
+        if old is not None and is_running(old.pid, old.marker):
+            return old
+        log = Path(old.log) if old else Path(state.run_dir) / f"{spec.name}.log"
+        comp = start_service(self.config, spec, log, bus)
+        state.components = [c for c in state.components if c.name != spec.name] + [comp]
+        self._save(state)
+        return comp
+
     def status(self) -> list[ComponentStatus]:
         """Every recorded component: running (with version, from its health reply) or crashed."""
         state = self.load_state()

@@ -7,6 +7,8 @@ import threading
 import uuid as uuid_mod
 from collections.abc import Callable
 
+import msgspec
+
 from logos_hcg_store.model import build_domain_model
 from logos_hcg_store.semantic import SemanticIndex
 from logos_hcg_store.store import GraphStore
@@ -97,7 +99,20 @@ class HcgService:
 
     def domain_model(self) -> msg.DomainModelReply:
         nodes, rels = self.store.domain_subgraph()
-        return msg.DomainModelReply(model=build_domain_model(nodes, rels), revision=self.revision)
+        uuids = {
+            str(n.properties["name"]): n.uuid
+            for n in nodes if ("Entity" in n.labels or "ProcessSchema" in n.labels) and "name" in n.properties
+        }
+        return msg.DomainModelReply(model=build_domain_model(nodes, rels), revision=self.revision, uuids=uuids)
+
+    def query(self, cypher: str, parameters: dict, limit: int) -> msg.QueryResult:
+        columns, rows, truncated = self.store.read_only(cypher, parameters, limit)
+        encode = msgspec.json.encode
+        return msg.QueryResult(columns=tuple(columns), rows=tuple(tuple(encode(v).decode() for v in row) for row in rows),
+                               truncated=truncated)
+
+    def plans(self) -> tuple[NodeRecord, ...]:
+        return tuple(self.store.plans())
 
     def entities(self) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
         nodes, rels = self.store.entities()

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+import msgspec
 import neo4j
 
-from logos_shared.errors import InvalidChange
+from logos_shared.errors import BadRequest, InvalidChange
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
 from logos_shared.ontology import Ontology
@@ -63,6 +64,23 @@ MATCH (n:Node {uuid: u})
 DELETE n
 RETURN count(n) AS deleted
 """
+
+
+def _plain(value: object) -> object:
+    """A query value as plain data: nodes and relationships become their records."""
+    if isinstance(value, neo4j.graph.Node):
+        return msgspec.to_builtins(node_record(value))
+    if isinstance(value, neo4j.graph.Relationship):
+        return msgspec.to_builtins(rel_record(value))
+    if isinstance(value, neo4j.graph.Path):
+        return [_plain(n) for n in value.nodes]
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if hasattr(value, "iso_format"):
+        return value.iso_format()
+    return value
 
 
 def node_record(node: neo4j.graph.Node) -> NodeRecord:
@@ -209,6 +227,28 @@ class GraphStore:
             return None
         unique = {n.uuid: n for n in nodes}
         return list(unique.values()), rels
+
+    def read_only(self, cypher: str, parameters: dict, limit: int) -> tuple[list[str], list[list[object]], bool]:
+        """Run a user's query in a read transaction (the server refuses writes there)."""
+
+        def work(tx):
+            result = tx.run(cypher, parameters)
+            rows = []
+            for record in result:
+                if len(rows) == limit:
+                    return list(result.keys()), rows, True
+                rows.append([_plain(v) for v in record.values()])
+            return list(result.keys()), rows, False
+
+        with self.driver.session(database=self.database, default_access_mode=neo4j.READ_ACCESS) as session:
+            try:
+                return session.execute_read(work)
+            except neo4j.exceptions.ClientError as exc:
+                raise BadRequest(f"query refused: {exc.message}", code=exc.code) from exc
+
+    def plans(self) -> list[NodeRecord]:
+        records = self._read("MATCH (p:Plan) RETURN p ORDER BY p.created_at DESC")
+        return [node_record(r["p"]) for r in records]
 
     def entities(self) -> tuple[list[NodeRecord], list[RelRecord]]:
         """Every Entity, its IS_A ancestry of Concepts, and those IS_A relationships."""

@@ -15,7 +15,7 @@ DOMAIN = """
   (:types room vehicle - object car van - vehicle crate)
   (:constants depot - room)
   (:predicates (at ?v - vehicle ?r - room) (loaded ?v - vehicle ?c - crate) (in ?c - crate ?r - room)
-               (busy ?v - (either car van)) (link ?a ?b - room))
+               (busy ?v - vehicle) (link ?a ?b - room))
   (:action drive
     :parameters (?v - vehicle ?from ?to - room)
     :precondition (and (at ?v ?from) (link ?from ?to) (not (= ?from ?to)))
@@ -148,3 +148,32 @@ def test_problem_referencing_unknown_names_is_a_model_error():
     with pytest.raises(PlanningModelError, match="unknown predicate"):
         model, goal = loads(dom, "(define (problem q) (:domain d) (:objects a) (:init (r a)) (:goal (p a)))")
         solve(model, goal)
+
+
+def test_negative_preconditions_plan_accepted_by_val(tmp_path, validate_bin):
+    import subprocess
+
+    model, goal = loads(DOMAIN, PROBLEM)
+    result = solve(model, goal)
+    (tmp_path / "d.pddl").write_text(DOMAIN)
+    (tmp_path / "p.pddl").write_text(PROBLEM)
+    (tmp_path / "plan").write_text(plan_to_ipc(result.plan))
+    out = subprocess.run([str(validate_bin), str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"), str(tmp_path / "plan")],
+                         capture_output=True, text=True, timeout=60)
+    assert "Plan valid" in out.stdout, out.stdout
+
+
+def test_results_do_not_depend_on_string_hashing(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "d.pddl").write_text(DOMAIN)
+    (tmp_path / "p.pddl").write_text(PROBLEM)
+    plans = set()
+    for seed in ("1", "2", "3"):
+        env = {**__import__("os").environ, "PYTHONHASHSEED": seed}
+        out = subprocess.run([sys.executable, "-m", "logos_sophia.planning", str(tmp_path / "d.pddl"),
+                              str(tmp_path / "p.pddl")], capture_output=True, text=True, timeout=60, env=env)
+        assert out.returncode == 0, out.stderr
+        plans.add(out.stdout)
+    assert len(plans) == 1

@@ -12,7 +12,8 @@ Table /    the table (at most one); everything optional
 Surface
 Gripper    the gripper (at most one); ``friction`` is the finger pads'; its position is its home when
            the graph has no ``home`` pose
-Pose       only ``home`` (the gripper's home: ``position_*`` required); other poses are left out
+Pose       ``home`` is the gripper's home (``position_*`` required); ``elsewhere`` is the world's own
+           "at no known place"; other poses are left out
 Obstacle   a static box; position and all three sizes required
 Camera     a fixed camera (at most one); ``position_*`` optional, it looks at the table's centre
 ========== ============================================================================================
@@ -36,6 +37,7 @@ import msgspec
 from logos_shared.errors import BadRequest
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.world import (
+    ELSEWHERE,
     HOME,
     BinSpec,
     BlockSpec,
@@ -105,9 +107,8 @@ class GraphScene(NamedTuple):
 class _Entity:
     """One Entity node's name and properties, with typed, checked accessors."""
 
-    def __init__(self, node: NodeRecord, concepts: tuple[str, ...]) -> None:
+    def __init__(self, node: NodeRecord) -> None:
         self.props: Mapping[str, object] = node.properties
-        self.concepts = concepts
         name = self.props.get("name")
         if not isinstance(name, str) or not name:
             raise InvalidEntity(node.uuid, "name", "missing: an entity needs a name")
@@ -165,7 +166,8 @@ class _Entity:
         return (self.number("friction", non_negative=True), default[1], default[2])
 
 
-def _types(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> tuple[dict[str, NodeRecord], dict[str, list[str]]]:
+def _types(nodes: Iterable[NodeRecord],
+           rels: Iterable[RelRecord]) -> tuple[dict[str, NodeRecord], dict[str, list[str]]]:
     by_uuid = {n.uuid: n for n in nodes}
     parents: dict[str, list[str]] = {}
     for rel in rels:
@@ -181,7 +183,8 @@ def _concept_name(node: NodeRecord | None) -> str | None:
     return name if isinstance(name, str) else None
 
 
-def _kind_of(entity: NodeRecord, by_uuid: dict[str, NodeRecord], parents: dict[str, list[str]]) -> tuple[str | None, tuple[str, ...]]:
+def _kind_of(entity: NodeRecord, by_uuid: dict[str, NodeRecord],
+             parents: dict[str, list[str]]) -> tuple[str | None, tuple[str, ...]]:
     """(kind, direct Concept names): the kind of the nearest known Concept up the IS_A links."""
     direct = tuple(n for n in (_concept_name(by_uuid.get(u)) for u in parents.get(entity.uuid, ())) if n)
     seen = {entity.uuid}
@@ -208,7 +211,7 @@ def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> 
         if "Entity" not in node.labels:
             continue
         kind, direct = _kind_of(node, by_uuid, parents)
-        entity = _Entity(node, direct)
+        entity = _Entity(node)
         if kind is None:
             why = f"its type {', '.join(direct)} is not simulated" if direct else "it has no type (no IS_A Concept)"
             ignored.append(f"{entity.name}: {why}")
@@ -218,7 +221,8 @@ def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> 
     for kind in ("table", "gripper", "camera"):
         if len(groups[kind]) > 1:
             names = ", ".join(e.name for e in groups[kind])
-            raise InvalidEntity(groups[kind][1].name, "IS_A", f"the scene has room for one {kind}, the graph has {names}")
+            raise InvalidEntity(groups[kind][1].name, "IS_A",
+                                f"the scene has room for one {kind}, the graph has {names}")
 
     table = _table(groups["table"][0]) if groups["table"] else TableSpec()
     top = table.top_z
@@ -226,6 +230,8 @@ def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> 
     for pose in groups["pose"]:
         if pose.name == HOME:
             home_pose = pose.vector("position", (None, None, None))
+        elif pose.name == ELSEWHERE:
+            continue  # the world's name for "at no known place": always there, nothing to build
         else:
             ignored.append(f"{pose.name}: only the gripper's home pose is simulated")
     gripper = _gripper(groups["gripper"][0], home_pose) if groups["gripper"] else (
@@ -233,7 +239,8 @@ def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> 
     g = gripper
     if any(not (lo <= h <= hi) for lo, h, hi in zip(g.reach_min, g.home, g.reach_max)):
         source = HOME if home_pose is not None else g.name
-        raise InvalidEntity(source, "position", f"{g.home} is outside the gripper's reach {g.reach_min} .. {g.reach_max}")
+        raise InvalidEntity(source, "position",
+                            f"{g.home} is outside the gripper's reach {g.reach_min} .. {g.reach_max}")
 
     _check_names(groups)
     blocks = tuple(_block(e, top) for e in groups["block"])
@@ -255,7 +262,7 @@ def scene_from_records(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = 
 
 def _check_names(groups: dict[str, list[_Entity]]) -> None:
     """Raise `InvalidEntity` when two bodies share a name, or a body uses a reserved one."""
-    reserved = {"elsewhere"}
+    reserved = {ELSEWHERE}
     seen: dict[str, str] = {}
     for kind, entities in groups.items():
         if kind == "pose":

@@ -10,7 +10,7 @@ import msgspec
 
 from logos_shared.messages.base import SCHEMA_VERSION, Endpoint, Error, Topic
 
-SERVICE_MODULES = ("hcg_store", "validator", "talos")
+SERVICE_MODULES = ("hcg_store", "validator", "talos", "sophia", "hermes")
 
 
 def endpoints() -> list[Endpoint]:

@@ -67,6 +67,8 @@ class DomainModelReply(Message, tag="domain_model"):
     model: DomainModel
     revision: str
     """The id of the last commit the model reflects."""
+    uuids: dict[str, str] = {}
+    """Node uuid of every entity and schema of the model, by name."""
 
 
 class GetEntities(Message, tag="get_entities"):
@@ -75,6 +77,25 @@ class GetEntities(Message, tag="get_entities"):
 
 class GetPlan(Message, tag="get_plan"):
     plan: Uuid
+
+
+class ListPlans(Message, tag="list_plans"):
+    """Every Plan node (without its steps), newest first."""
+
+
+class Query(Message, tag="query"):
+    """A read-only Cypher query, for inspection. It runs in a read transaction: writes are refused."""
+
+    cypher: Annotated[str, msgspec.Meta(min_length=1, max_length=10_000)]
+    parameters: dict[str, str | int | float | bool] = {}
+    limit: Annotated[int, msgspec.Meta(ge=1, le=10_000)] = 200
+
+
+class QueryResult(Message, tag="query_result"):
+    columns: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    """Each value as JSON text."""
+    truncated: bool = False
 
 
 # semantic search -----------------------------------------------------------------------------
@@ -145,6 +166,8 @@ GET_CURRENT_STATE = Endpoint(SERVICE, "get_current_state", GetCurrentState, Fact
 GET_DOMAIN_MODEL = Endpoint(SERVICE, "get_domain_model", GetDomainModel, DomainModelReply)
 GET_ENTITIES = Endpoint(SERVICE, "get_entities", GetEntities, Subgraph)
 GET_PLAN = Endpoint(SERVICE, "get_plan", GetPlan, Subgraph)
+LIST_PLANS = Endpoint(SERVICE, "list_plans", ListPlans, Subgraph)
+QUERY = Endpoint(SERVICE, "query", Query, QueryResult)
 SEARCH = Endpoint(SERVICE, "search", Search, SearchReply)
 RESYNC = Endpoint(SERVICE, "resync", Resync, ResyncReply)
 COMMIT = Endpoint(SERVICE, "commit", Commit, Committed | Rejected)
@@ -153,12 +176,12 @@ CHANGES = Topic("hcg/changes", ChangeEvent)
 
 Request = (
     GetNode | GetNeighbourhood | FindCauses | GetRequirements | GetCurrentState | GetDomainModel | GetEntities
-    | GetPlan
+    | GetPlan | ListPlans | Query
     | Search | Resync | Commit
 )
 
 ENDPOINTS = (
     HEALTH, GET_NODE, GET_NEIGHBOURHOOD, FIND_CAUSES, GET_REQUIREMENTS, GET_CURRENT_STATE, GET_DOMAIN_MODEL,
-    GET_ENTITIES, GET_PLAN, SEARCH, RESYNC, COMMIT,
+    GET_ENTITIES, GET_PLAN, LIST_PLANS, QUERY, SEARCH, RESYNC, COMMIT,
 )
 TOPICS = (CHANGES,)

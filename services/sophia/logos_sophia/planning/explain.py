@@ -11,75 +11,24 @@ from __future__ import annotations
 
 from collections import deque
 
-import msgspec
-
-from logos_sophia.planning.plan import GOAL, INIT, CausalLink, Ordering, Plan, step_label
+from logos_shared.plans import (
+    GOAL,
+    INIT,
+    CausalLink,
+    NotOrdered,
+    Ordering,
+    OrderingExplanation,
+    Plan,
+    StepJustification,
+    StepNotNeeded,
+    step_label,
+)
 
 
 def _name(plan: Plan, i: int) -> str:
     if i in (INIT, GOAL):
         return step_label(i)
     return f"{step_label(i)} {plan.steps[i].signature}"
-
-
-class StepJustification(msgspec.Struct, frozen=True):
-    """Step ``step`` is needed: ``chain`` leads from it through causal links to the goal.
-
-    ``labels[k]`` names the producer of ``chain[k]`` (and ``labels[-1]`` the goal).
-    """
-
-    step: int
-    chain: tuple[CausalLink, ...]
-    labels: tuple[str, ...]
-
-    def __str__(self) -> str:
-        parts = []
-        for k, link in enumerate(self.chain):
-            lead = self.labels[k] if k == 0 else "which"
-            parts.append(f"{lead} produces {link.literal} used by {self.labels[k + 1]}")
-        return ", ".join(parts)
-
-
-class StepNotNeeded(msgspec.Struct, frozen=True):
-    """No chain of causal links leads from the step to the goal."""
-
-    step: int
-    label: str
-
-    def __str__(self) -> str:
-        return f"{self.label} contributes nothing the goal depends on"
-
-
-class OrderingExplanation(msgspec.Struct, frozen=True):
-    """``before`` must precede ``after``: ``chain`` is a path of forced orderings between them
-    (one element when the ordering is direct); each carries its reasons."""
-
-    before: int
-    after: int
-    chain: tuple[Ordering, ...]
-    labels: tuple[str, ...]
-
-    @property
-    def direct(self) -> bool:
-        return len(self.chain) == 1
-
-    def __str__(self) -> str:
-        parts = []
-        for k, o in enumerate(self.chain):
-            why = "; ".join(str(r) for r in o.reasons)
-            parts.append(f"{self.labels[k]} must precede {self.labels[k + 1]} because {why}")
-        return "\n".join(parts)
-
-
-class NotOrdered(msgspec.Struct, frozen=True):
-    """Nothing forces ``before`` to precede ``after``."""
-
-    before: int
-    after: int
-    labels: tuple[str, str]
-
-    def __str__(self) -> str:
-        return f"{self.labels[0]} need not precede {self.labels[1]}"
 
 
 def _check_index(plan: Plan, i: int) -> None:

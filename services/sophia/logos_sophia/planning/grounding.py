@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterable
-from dataclasses import dataclass, field
 
 from logos_shared.domain import DomainModel, Goal, Schema
 from logos_shared.facts import Fact
@@ -152,7 +151,6 @@ class ModelIndex:
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass
 class Task:
     """A grounded STRIPS task over integer facts.
 
@@ -162,17 +160,20 @@ class Task:
     ``pre[o]``, ``add[o]``, ``dele[o]`` (``dele`` never overlaps ``add``).
     """
 
-    facts: list[tuple[Fact, bool]]
-    init: frozenset[int]
-    goal: frozenset[int]
-    names: list[str]
-    args: list[tuple[str, ...]]
-    costs: list[float]
-    pre: list[frozenset[int]]
-    add: list[frozenset[int]]
-    dele: list[frozenset[int]]
-    schema_of: list[Schema]
-    stats: dict[str, float] = field(default_factory=dict)
+    __slots__ = ("facts", "init", "goal", "names", "args", "costs", "pre", "add", "dele", "schema_of", "stats")
+
+    def __init__(self, facts, init, goal, names, args, costs, pre, add, dele, schema_of, stats=None) -> None:
+        self.facts: list[tuple[Fact, bool]] = facts
+        self.init: frozenset[int] = init
+        self.goal: frozenset[int] = goal
+        self.names: list[str] = names
+        self.args: list[tuple[str, ...]] = args
+        self.costs: list[float] = costs
+        self.pre: list[frozenset[int]] = pre
+        self.add: list[frozenset[int]] = add
+        self.dele: list[frozenset[int]] = dele
+        self.schema_of: list[Schema] = schema_of
+        self.stats: dict[str, float] = {} if stats is None else stats
 
     @property
     def num_ops(self) -> int:
@@ -182,13 +183,15 @@ class Task:
         return f"{self.names[o]}({', '.join(self.args[o])})"
 
 
-@dataclass
 class GroundingFailure:
     """The goal cannot be reached even in the relaxed problem; ``reason`` says why."""
 
-    reason: str
-    unreachable: tuple[Fact, ...] = ()
-    negated: tuple[Fact, ...] = ()
+    __slots__ = ("reason", "unreachable", "negated")
+
+    def __init__(self, reason: str, unreachable: tuple[Fact, ...] = (), negated: tuple[Fact, ...] = ()) -> None:
+        self.reason = reason
+        self.unreachable = unreachable
+        self.negated = negated
 
 
 def parse_signature(sig: object) -> tuple[str, tuple[str, ...]]:
@@ -250,6 +253,7 @@ class _SchemaGrounder:
 
     def __init__(self, schema: Schema, index: ModelIndex, static_preds: set[str]) -> None:
         self.schema = schema
+        self.number = 0
         params = [p.name for p in schema.parameters]
         self.params = params
         self.pidx = {p: i for i, p in enumerate(params)}
@@ -452,12 +456,13 @@ def ground(
     for f in init_facts:
         store.add(f.predicate, f.args)
     grounders = [_SchemaGrounder(s, idx, static_preds) for s in schemas]
+    for i, g in enumerate(grounders):
+        g.number = i
     actions: dict[tuple[int, tuple[str, ...]], None] = {}
-    gid = {id(g): i for i, g in enumerate(grounders)}
     pending: list[tuple[str, tuple[str, ...]]] = []
 
     def emit(g: _SchemaGrounder, args: tuple[str, ...]) -> None:
-        key = (gid[id(g)], args)
+        key = (g.number, args)
         if key in actions:
             return
         if (g.schema.name, args) in excluded_actions:
@@ -496,10 +501,14 @@ def ground(
     # a negated goal fact that holds now needs a reachable action deleting it
     deletable: set[Fact] = set()
     ground_list = [(grounders[gi], args) for gi, args in actions]
-    for g, args in ground_list:
-        if g.schema.deletes:
-            for f in g.schema.deletes:
-                deletable.add(_inst(f, g.pidx, args))
+    if goal.facts_not:
+        for g, args in ground_list:
+            if g.schema.deletes:
+                causes = {_inst(f, g.pidx, args) for f in g.schema.causes}
+                for f in g.schema.deletes:
+                    gf = _inst(f, g.pidx, args)
+                    if gf not in causes:
+                        deletable.add(gf)
     undeletable = [f for f in goal.facts_not if f in init_set and f not in deletable]
     if unreachable or undeletable:
         return GroundingFailure(
@@ -610,7 +619,8 @@ def ground(
 
 
 def _prune_unreachable(task: Task) -> Task | None:
-    """Second relaxed reachability pass over the integer task (now including "not" facts)."""
+    """Second relaxed reachability pass over the integer task (now including "not" facts), then
+    backward relevance from the goal."""
     n = task.num_ops
     pre_of: dict[int, list[int]] = {}
     count = [len(p) for p in task.pre]
@@ -637,9 +647,27 @@ def _prune_unreachable(task: Task) -> Task | None:
                         queue.append(a)
     if not task.goal <= reached:
         return None
-    if len(live) == n:
+    # backward relevance: an operator adding no fact that the goal can depend on is never needed
+    # (negative preconditions are compiled into "not" facts, so deletes are covered as adds)
+    relevant = set(task.goal)
+    add_of: dict[int, list[int]] = {}
+    for o in live:
+        for a in task.add[o]:
+            add_of.setdefault(a, []).append(o)
+    useful: set[int] = set()
+    queue = list(relevant)
+    while queue:
+        f = queue.pop()
+        for o in add_of.get(f, ()):
+            if o not in useful:
+                useful.add(o)
+                for p in task.pre[o]:
+                    if p not in relevant:
+                        relevant.add(p)
+                        queue.append(p)
+    if len(useful) == n:
         return task
-    keep = sorted(live)
+    keep = sorted(useful)
     return Task(
         facts=task.facts,
         init=task.init,

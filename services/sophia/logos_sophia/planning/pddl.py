@@ -12,9 +12,8 @@ predicate ``either_a_b`` that holds for the entities of those types.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
 
 from logos_shared.domain import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
 from logos_shared.facts import Fact
@@ -144,36 +143,51 @@ def _list(x: object, what: str, line: int | None) -> SList:
 # --------------------------------------------------------------------------------------------
 
 
-@dataclass
+# plain classes rather than dataclasses: class creation at import is on the start-up path
+
+
 class PddlAction:
-    name: str
-    parameters: list[tuple[str, str | tuple[str, ...]]]  # (?name, type or either-tuple)
-    pre_pos: list[Fact] = field(default_factory=list)
-    pre_neg: list[Fact] = field(default_factory=list)
-    equal: list[tuple[str, str]] = field(default_factory=list)
-    distinct: list[tuple[str, str]] = field(default_factory=list)
-    add: list[Fact] = field(default_factory=list)
-    delete: list[Fact] = field(default_factory=list)
+    """A parsed action: typed parameters, split preconditions and effects."""
+
+    __slots__ = ("name", "parameters", "pre_pos", "pre_neg", "equal", "distinct", "add", "delete")
+
+    def __init__(self, name: str, parameters: list[tuple[str, str | tuple[str, ...]]]) -> None:
+        self.name = name
+        self.parameters = parameters  # (?name, type or either-tuple)
+        self.pre_pos: list[Fact] = []
+        self.pre_neg: list[Fact] = []
+        self.equal: list[tuple[str, str]] = []
+        self.distinct: list[tuple[str, str]] = []
+        self.add: list[Fact] = []
+        self.delete: list[Fact] = []
 
 
-@dataclass
 class PddlDomain:
-    name: str
-    requirements: list[str] = field(default_factory=list)
-    types: dict[str, str | None] = field(default_factory=dict)  # type -> parent
-    constants: list[tuple[str, str]] = field(default_factory=list)
-    predicates: dict[str, list[tuple[str, str | tuple[str, ...]]]] = field(default_factory=dict)
-    actions: list[PddlAction] = field(default_factory=list)
+    """A parsed domain (names lower-cased)."""
+
+    __slots__ = ("name", "requirements", "types", "constants", "predicates", "actions")
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.requirements: list[str] = []
+        self.types: dict[str, str | None] = {}  # type -> parent
+        self.constants: list[tuple[str, str]] = []
+        self.predicates: dict[str, list[tuple[str, str | tuple[str, ...]]]] = {}
+        self.actions: list[PddlAction] = []
 
 
-@dataclass
 class PddlProblem:
-    name: str
-    domain: str
-    objects: list[tuple[str, str]] = field(default_factory=list)
-    init: list[Fact] = field(default_factory=list)
-    goal_pos: list[Fact] = field(default_factory=list)
-    goal_neg: list[Fact] = field(default_factory=list)
+    """A parsed problem (names lower-cased)."""
+
+    __slots__ = ("name", "domain", "objects", "init", "goal_pos", "goal_neg")
+
+    def __init__(self, name: str, domain: str) -> None:
+        self.name = name
+        self.domain = domain
+        self.objects: list[tuple[str, str]] = []
+        self.init: list[Fact] = []
+        self.goal_pos: list[Fact] = []
+        self.goal_neg: list[Fact] = []
 
 
 def _typed_list(items: Sequence, line: int | None, allow_either: bool = True) -> list[tuple[str, str | tuple[str, ...]]]:
@@ -522,9 +536,13 @@ def loads(domain_text: str, problem_text: str) -> tuple[DomainModel, Goal]:
     return to_model(parse_domain(domain_text), parse_problem(problem_text))
 
 
-def load(domain_path: str | Path, problem_path: str | Path) -> tuple[DomainModel, Goal]:
+def load(domain_path: str | os.PathLike, problem_path: str | os.PathLike) -> tuple[DomainModel, Goal]:
     """Read PDDL domain and problem files into a model and goal."""
-    return loads(Path(domain_path).read_text(), Path(problem_path).read_text())
+    with open(domain_path) as fh:
+        domain_text = fh.read()
+    with open(problem_path) as fh:
+        problem_text = fh.read()
+    return loads(domain_text, problem_text)
 
 
 # --------------------------------------------------------------------------------------------

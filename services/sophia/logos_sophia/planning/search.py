@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import heapq
 import time
-from dataclasses import dataclass
 
 from logos_sophia.planning.grounding import Task
 
@@ -110,98 +109,17 @@ class RelaxedPlanHeuristic:
         return sum(costs[o] for o in marked), preferred, applicable
 
 
-def helpful_actions(heur: RelaxedPlanHeuristic, task: Task, state: frozenset[int]):
-    """FF's helpful actions: ``(h, helpful, applicable)`` where helpful operators are the applicable
-    ones adding a fact the relaxed plan needs at its first layer."""
-    h, preferred, applicable = heur.evaluate(state)
-    if not h:
-        return h, preferred, applicable
-    needed = set()
-    pre = task.pre
-    for o in preferred:
-        needed |= task.add[o]
-    add = task.add
-    helpful = [o for o in applicable if not add[o].isdisjoint(needed)]
-    return h, helpful, applicable
-
-
-def enforced_hill_climbing(
-    task: Task,
-    *,
-    deadline: float | None = None,
-    node_limit: int | None = None,
-) -> SearchOutcome:
-    """FF's enforced hill climbing over helpful actions: breadth-first from the current state
-    until a strictly better state is found. Incomplete: ``status='failed'`` on a dead end or plateau
-    it cannot leave."""
-    heur = RelaxedPlanHeuristic(task)
-    add, dele, goal = task.add, task.dele, task.goal
-    now = time.perf_counter
-    state = task.init
-    h, helpful, _ = helpful_actions(heur, task, state)
-    h0 = h
-    expanded = 1
-    generated = 0
-    plan: list[int] = []
-    if h is None:
-        return SearchOutcome("failed", [], expanded, generated, None)
-    seen_global: set[frozenset[int]] = {state}
-    while not goal <= state:
-        # breadth-first search for a better state
-        parents: dict[frozenset[int], tuple | None] = {state: None}
-        frontier = [(state, helpful)]
-        found = None
-        while frontier and found is None:
-            nxt = []
-            for s, ops in frontier:
-                for o in ops:
-                    t = (s - dele[o]) | add[o]
-                    if t in parents:
-                        continue
-                    parents[t] = (s, o)
-                    generated += 1
-                    expanded += 1
-                    if node_limit is not None and expanded > node_limit:
-                        return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-                    if deadline is not None and not expanded & 63 and now() > deadline:
-                        return SearchOutcome("time", [], expanded, generated, h0)
-                    if goal <= t:
-                        found = (t, 0, [])
-                        break
-                    ht, hl, _ = helpful_actions(heur, task, t)
-                    if ht is None:
-                        continue
-                    if ht < h and t not in seen_global:
-                        found = (t, ht, hl)
-                        break
-                    nxt.append((t, hl))
-                if found is not None:
-                    break
-            frontier = nxt
-        if found is None:
-            return SearchOutcome("failed", [], expanded, generated, h0)
-        t, h, helpful = found
-        seg = []
-        cur = t
-        while parents[cur] is not None:
-            prev, o = parents[cur]
-            seg.append(o)
-            cur = prev
-        plan.extend(reversed(seg))
-        state = t
-        seen_global.add(state)
-    return SearchOutcome("found", plan, expanded, generated, h0)
-
-
-@dataclass
 class SearchOutcome:
     """``status`` is 'found', 'exhausted', 'time' or 'nodes'; ``plan`` holds operator ids."""
 
-    status: str
-    plan: list[int]
-    expanded: int
-    generated: int
-    initial_h: float | None
+    __slots__ = ("status", "plan", "expanded", "generated", "initial_h")
+
+    def __init__(self, status: str, plan: list[int], expanded: int, generated: int, initial_h: float | None) -> None:
+        self.status = status
+        self.plan = plan
+        self.expanded = expanded
+        self.generated = generated
+        self.initial_h = initial_h
 
 
 def greedy_search(

@@ -1,0 +1,81 @@
+"""Apollo's side of the bus: following a goal's progress, turning requests into goals."""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections.abc import Callable
+
+from logos_shared.bus import Bus
+from logos_shared.domain import Goal
+from logos_shared.errors import LogosError, Timeout
+from logos_shared.facts import Fact
+from logos_shared.messages import sophia
+
+FINAL_STAGES = ("recorded",)
+
+
+def parse_goal(text: str) -> Goal:
+    """A formal goal: facts separated by ';' or ' and ', each ``pred(a, b)``; ``not pred(...)`` negates."""
+    facts, negated = [], []
+    for part in text.replace(" and ", ";").split(";"):
+        part = part.strip()
+        if not part:
+            continue
+        if part.startswith("not "):
+            negated.append(Fact.parse(part[4:]))
+        else:
+            facts.append(Fact.parse(part))
+    if not facts and not negated:
+        raise ValueError(f"no fact in goal {text!r}")
+    return Goal(facts=tuple(facts), facts_not=tuple(negated))
+
+
+class GoalFollower:
+    """Sends `Achieve` and yields the goal's progress events as they arrive, until it is recorded."""
+
+    def __init__(self, bus: Bus) -> None:
+        self.bus = bus
+        self._events: queue.Queue[sophia.Progress] = queue.Queue()
+        self._sub = None
+
+    def __enter__(self) -> GoalFollower:
+        self._sub = self.bus.subscribe(sophia.PROGRESS, self._events.put)
+        time.sleep(0.1)  # let the subscription reach the router before the goal starts
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._sub is not None:
+            self._sub.close()
+
+    def achieve(self, goal: Goal, request: str = "", execute: bool = True, step_delay_s: float = 0.0) -> str:
+        reply = self.bus.call(sophia.ACHIEVE, sophia.Achieve(goal=goal, request=request, execute=execute,
+                                                             step_delay_s=step_delay_s))
+        self.goal_id = reply.goal_id
+        return reply.goal_id
+
+    def events(self, timeout_s: float, on_each: Callable[[sophia.Progress], None] | None = None):
+        """Progress of the current goal, in order; raises `Timeout` if it stalls for `timeout_s`."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                event = self._events.get(timeout=max(0.0, deadline - time.monotonic()))
+            except queue.Empty:
+                if not self.bus.alive("sophia"):
+                    raise LogosError("sophia stopped while achieving the goal") from None
+                raise Timeout(f"no progress on goal {self.goal_id} for {timeout_s:g} s") from None
+            if event.goal_id != self.goal_id:
+                continue
+            deadline = time.monotonic() + timeout_s
+            if on_each is not None:
+                on_each(event)
+            yield event
+            if event.stage in FINAL_STAGES:
+                return
+
+
+def run_in_background(fn: Callable[[], None]) -> threading.Thread:
+    thread = threading.Thread(target=fn, daemon=True)
+    thread.start()
+    return thread

@@ -1,0 +1,148 @@
+"""Hermes's word lists: colours and their synonyms, extra type words, function words, phrases.
+
+The world supplies most of the vocabulary (entity names, Concept names and their ``synonyms``);
+these lists add what the HCG does not say: colour synonyms, everyday words for the domain's types,
+and the function words that shape a request. All entries are lowercase.
+"""
+
+from __future__ import annotations
+
+import re
+
+COLOURS: dict[str, tuple[str, ...]] = {
+    "red": ("crimson", "scarlet", "ruby", "cherry", "vermilion", "vermillion", "carmine", "maroon",
+            "burgundy", "reddish"),
+    "blue": ("navy", "azure", "cobalt", "sapphire", "cyan", "indigo", "turquoise", "cerulean", "bluish",
+             "sky"),
+    "green": ("emerald", "lime", "olive", "jade", "mint", "chartreuse", "greenish"),
+    "grey": ("gray", "silver", "slate", "ash", "greyish", "grayish"),
+    "dark grey": ("charcoal", "gunmetal", "dark gray"),
+    "brown": ("tan", "beige", "chocolate", "wooden", "brownish"),
+    "purple": ("violet", "lilac", "lavender", "magenta", "mauve", "plum"),
+    "yellow": ("gold", "golden", "amber", "lemon", "mustard"),
+    "orange": ("tangerine", "apricot"),
+    "pink": ("rose", "fuchsia", "salmon"),
+    "black": ("ebony", "jet"),
+    "white": ("ivory", "cream"),
+}
+"""Canonical colour -> synonyms. Colours no entity has (purple …) still ground as colours, so a request
+about a purple block is answered "there is no purple block" rather than guessed."""
+
+COLOUR_OF: dict[str, tuple[str, bool]] = {}
+"""word -> (canonical colour, is a synonym)."""
+for _canon, _syns in COLOURS.items():
+    COLOUR_OF[_canon] = (_canon, False)
+    for _syn in _syns:
+        COLOUR_OF.setdefault(_syn, (_canon, True))
+
+TYPE_WORDS: dict[str, tuple[str, ...]] = {
+    "Block": ("block", "cube", "brick", "piece", "box-shaped", "square", "toy"),
+    "Bin": ("bin", "container", "trash", "trashcan", "garbage", "rubbish", "basket", "bucket", "box", "tray",
+            "receptacle", "crate", "dustbin", "wastebasket", "tub", "bowl"),
+    "Table": ("table", "desk", "workbench", "bench", "tabletop", "worktop", "counter"),
+    "Surface": ("surface",),
+    "Gripper": ("gripper", "hand", "claw", "arm", "robot", "fingers", "grabber", "pincer"),
+    "Pose": ("pose", "position"),
+    "Camera": ("camera", "webcam", "eye"),
+}
+"""Everyday words for the domain's types, beyond the Concepts' own names and synonyms."""
+
+TYPE_OF: dict[str, tuple[str, ...]] = {}
+for _type, _words in TYPE_WORDS.items():
+    for _word in _words:
+        TYPE_OF[_word] = TYPE_OF.get(_word, ()) + (_type,)
+
+DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "its", "some",
+                         "any", "another", "other"})
+QUANTIFIERS = frozenset({"all", "every", "each", "both", "everything"})
+PRONOUNS = frozenset({"it", "them", "they"})
+ONE_WORDS = frozenset({"one", "ones", "thing", "things", "object", "objects", "item", "items"})
+POSITION_WORDS: dict[str, str] = {
+    "left": "left", "leftmost": "left", "right": "right", "rightmost": "right",
+    "middle": "middle", "centre": "middle", "center": "middle", "central": "middle",
+}
+SOURCE_PREPS = frozenset({"from", "off", "outof"})
+PREPOSITIONS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards", "toward",
+                          "over", "above", "at", "from", "off", "outof", "next", "near", "beside", "under", "below",
+                          "behind"})
+CONJUNCTIONS = frozenset({"and", "then", "also", "plus", "afterwards", "after", ";", ","})
+QUESTION_WORDS = frozenset({"what", "where", "who", "why", "how", "when", "which", "whats", "is", "are", "does",
+                            "do", "did", "whose"})
+FILLER = frozenset({
+    "please", "could", "can", "would", "will", "you", "i", "me", "we", "us", "want", "wanna", "like", "need",
+    "kindly", "now", "just", "ahead", "be", "is", "are", "am", "should", "must", "to", "of", "for", "so", "ok",
+    "okay", "hey", "robot", "now", "right", "away", "too", "as", "well", "there", "here", "up", "down", "back",
+    "carefully", "gently", "quickly", "slowly", "immediately", "then", "again", "make", "sure", "let", "lets",
+    "let's", "try", "with", "yourself", "thanks", "thank", "if", "mind", "do", "go", "get", "have", "has", "was",
+    "were", "been", "being", "over", "there", "and", "or", "but", "not", "no", "yes", "hi", "hello", "pls",
+    "plz", "gonna", "going", "time", "moment", "finally", "first", "next", "last", "it", "its",
+})
+OFF_TOPIC_WORDS = frozenset({
+    "joke", "jokes", "weather", "rain", "sunny", "forecast", "song", "sing", "poem", "story", "news", "politics",
+    "recipe", "cook", "movie", "film", "music", "football", "score", "stock", "stocks", "price", "meaning",
+    "life", "love", "dance", "capital", "president", "email", "translate", "homework", "game", "play",
+    "funny", "birthday", "dinner", "lunch", "pizza", "coffee", "tea", "name", "age", "old", "feel", "feeling",
+    "today", "tomorrow", "yesterday", "clock", "date",
+})
+"""Words that mark a request as off-topic when nothing in it is about the workspace."""
+
+PHRASES: tuple[tuple[str, str], ...] = (
+    (r"\bon top of\b", "onto"),
+    (r"\bon to\b", "onto"),
+    (r"\bin to\b", "into"),
+    (r"\binside of\b", "into"),
+    (r"\bout of\b", "outof"),
+    (r"\bnext to\b", "next"),
+    (r"\btrash can\b", "trashcan"),
+    (r"\bgarbage can\b", "trashcan"),
+    (r"\bwaste ?(?:paper )?basket\b", "wastebasket"),
+    (r"\bwaste bin\b", "bin"),
+    (r"\bend effector\b", "gripper"),
+    (r"\brobot arm\b", "arm"),
+    (r"\brobot hand\b", "hand"),
+    (r"\b(?:home|starting|start|rest|initial|resting|neutral) (?:position|pose|location|spot)\b", "home"),
+    (r"\bget rid of\b", "discard"),
+    (r"\bdo away with\b", "discard"),
+    (r"\bdispose of\b", "discard"),
+    (r"\b(?:throw|chuck|toss|put|clear|tidy) (?:it |them |that |this )?(?:away|out)\b", "discard"),
+    (r"\bpick up\b", "pickup"),
+    (r"\bpick (it|them|that|this) up\b", r"pickup \1"),
+    (r"\blet go(?: of)?\b", "letgo"),
+    (r"\bhold on to\b", "hold"),
+    (r"\bhold onto\b", "hold"),
+    (r"\bgo back\b", "return"),
+    (r"\bcome back\b", "return"),
+    (r"\bmove back\b", "return"),
+    (r"\bhead back\b", "return"),
+    (r"\bwhat's\b", "whats"),
+    (r"\bwhat is\b", "whats"),
+)
+"""Multi-word expressions rewritten to one token before tokenising (order matters)."""
+
+_COMPILED = tuple((re.compile(p), r) for p, r in PHRASES)
+_TOKEN = re.compile(r"[a-z0-9_]+|[,;?]")
+
+
+def normalise(text: str) -> str:
+    """Lowercase, unify apostrophes and hyphens, and rewrite the multi-word expressions."""
+    text = text.lower().replace("\u2019", "'").replace("-", " ")
+    text = re.sub(r"\s+", " ", text).strip()
+    for pattern, repl in _COMPILED:
+        text = pattern.sub(repl, text)
+    return text
+
+
+def tokens(text: str) -> list[str]:
+    """The tokens of a normalised text: words (``red_block`` stays one) and , ; ? marks."""
+    return _TOKEN.findall(text.replace("'s ", " ").replace("n't", " not"))
+
+
+def singular(word: str) -> str:
+    """A crude singular: blocks -> block, boxes -> box, trays -> tray (enough for type words)."""
+    if len(word) > 4 and word.endswith("ies"):
+        return word[:-3] + "y"
+    if len(word) > 3 and word.endswith(("xes", "ches", "shes", "sses")):
+        return word[:-2]
+    if len(word) > 3 and word.endswith("s") and not word.endswith("ss"):
+        return word[:-1]
+    return word

@@ -1,0 +1,752 @@
+"""From an English request to a goal over grounded HCG entities, or a reason there is none.
+
+The pipeline, per request:
+
+1. normalise and tokenise; decline what is empty, a question, or about nothing in the workspace;
+2. split into clauses at ``and`` / ``then`` / commas (a clause without a destination is merged into the
+   next one: ``put the red block and the blue block in the bin``; a clause with only an object reuses
+   the previous relation: ``… and the blue one too``);
+3. chunk each clause into noun phrases (mentions) and cue words, noting the preposition before each;
+4. ground each mention against the live entities: its name words, its type words (Concept names and
+   synonyms, hermes's lexicon), its colour words (with synonyms), position words (left/right), a
+   pronoun's antecedent, or, for words nothing else explains, hcg-store's semantic search;
+5. read the clause with every goal template: fill roles by position and type, use defaults (the only
+   gripper, the only bin when the cue says "trash"), rank by cue words, prepositions and embedding
+   similarity to the templates' descriptions;
+6. the best reading gives the clause's facts, or a clarification (which entity? where?), a
+   not-found reply (naming what is missing), or a decline (unsupported by the domain).
+
+It never guesses: several entities fit a singular mention -> clarification; low confidence ->
+``needs_confirmation``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from logos_shared.domain import Goal
+from logos_shared.facts import Fact
+from logos_shared.messages.hermes import (
+    Clarification,
+    Declined,
+    GoalAlternative,
+    GroundingEvidence,
+    MissingReference,
+    NotFoundInWorld,
+    ParsedGoal,
+)
+
+from logos_hermes import lexicon
+from logos_hermes.model import LanguageModel, Searcher
+from logos_hermes.templates import TEMPLATES, GoalTemplate, Role
+from logos_hermes.world import EntityInfo, World
+
+ParseResult = ParsedGoal | Clarification | NotFoundInWorld | Declined
+
+CONFIRM_BELOW = 0.6
+"""Goals with a lower confidence come back with ``needs_confirmation``."""
+EMBED_ACCEPT = 0.45
+"""Least cosine similarity for words to ground to a node by embedding alone."""
+EMBED_MARGIN = 0.08
+"""Least lead of the best node over the next for an embedding-only grounding."""
+
+PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards",
+                             "toward", "over", "above", "at"})
+_ALL_CUES = frozenset(itertools.chain.from_iterable(t.cues + t.strong_cues for t in TEMPLATES))
+_POLITE = frozenset({"can", "could", "would", "will", "please", "kindly"})
+
+
+# ------------------------------------------------------------------------------------------------
+# mentions
+# ------------------------------------------------------------------------------------------------
+@dataclass
+class Mention:
+    """A noun phrase: its words and what each could refer to."""
+
+    tokens: list[str] = field(default_factory=list)
+    prep: str | None = None
+    colours: list[tuple[str, str, bool]] = field(default_factory=list)
+    types: list[tuple[str, list]] = field(default_factory=list)
+    names: list[tuple[str, list[str]]] = field(default_factory=list)
+    positions: list[tuple[str, str]] = field(default_factory=list)
+    unknown: list[str] = field(default_factory=list)
+    pronoun: str | None = None
+    one: bool = False
+    quant: bool = False
+    plural: bool = False
+
+    @property
+    def text(self) -> str:
+        return " ".join(self.tokens)
+
+    @property
+    def content(self) -> bool:
+        """Words about the world (a colour, a type, a name, a position)."""
+        return bool(self.colours or self.types or self.names or self.positions)
+
+    @property
+    def many(self) -> bool:
+        """The phrase may stand for several entities (``all``, plurals, ``the red and blue blocks``)."""
+        return self.quant or self.plural or len(self.colours) > 1
+
+
+@dataclass
+class Grounded:
+    mention: Mention
+    entities: list[EntityInfo]
+    evidence: list[GroundingEvidence]
+    score: float
+    missing: MissingReference | None = None
+    unresolved_pronoun: bool = False
+
+
+@dataclass
+class Clause:
+    tokens: list[str]
+    mentions: list[Mention]
+    cues: list[str]
+    other: list[str]
+
+    @property
+    def text(self) -> str:
+        return " ".join(t for t in self.tokens if t not in (",", ";", "?"))
+
+
+@dataclass
+class Reading:
+    template: GoalTemplate
+    rank: float
+    confidence: float = 0.0
+    facts: list[Fact] = field(default_factory=list)
+    evidence: list[GroundingEvidence] = field(default_factory=list)
+    problem: str = ""
+    """'' (complete), 'ambiguous', 'missing', 'unsupported' or 'mismatch'."""
+    reason: str = ""
+    candidates: tuple[str, ...] = ()
+    words: str = ""
+    objects: list[EntityInfo] = field(default_factory=list)
+    destination: dict[str, list[EntityInfo]] = field(default_factory=dict)
+
+
+class Outcome(Exception):
+    """A clause ends in a reply other than a goal."""
+
+    def __init__(self, reply: ParseResult) -> None:
+        super().__init__(type(reply).__name__)
+        self.reply = reply
+
+
+# ------------------------------------------------------------------------------------------------
+# the parser
+# ------------------------------------------------------------------------------------------------
+class Parser:
+    """Parses requests against one `World` snapshot; build a new one when the world changes."""
+
+    def __init__(self, world: World, model: LanguageModel, searcher: Searcher | None = None,
+                 confirm_below: float = CONFIRM_BELOW) -> None:
+        self.world = world
+        self.model = model
+        self.searcher = searcher
+        self.confirm_below = confirm_below
+        self._descriptions: list[tuple[int, str]] = [
+            (i, d) for i, t in enumerate(TEMPLATES) for d in t.descriptions]
+        self._desc_matrix = model.embed([d for _, d in self._descriptions])
+        self._type_cache: dict[str, list] = {}
+
+    # entry point -------------------------------------------------------------------------------
+    def parse(self, utterance: str) -> ParseResult:
+        text = lexicon.normalise(utterance)
+        toks = lexicon.tokens(text)
+        words = [t for t in toks if t not in (",", ";", "?")]
+        if not words:
+            return Declined(reason="off_topic", message="There is nothing to do: the request is empty.")
+        clauses = self._clauses(toks)
+        mentions = [m for c in clauses for m in c.mentions]
+        cues = [q for c in clauses for q in c.cues]
+        about_world = any(m.content for m in mentions)
+        if words[0] in lexicon.QUESTION_WORDS and not (cues and words[0] in ("do",)):
+            if about_world or cues:
+                return Declined(reason="question", message=(
+                    "That is a question, not a request: I turn requests into goals (ask sophia to explain a "
+                    "plan, or look at the graph for the current state)."))
+            return self._off_topic()
+        if not about_world and (not cues or set(words) & lexicon.OFF_TOPIC_WORDS):
+            return self._off_topic()
+        try:
+            return self._parse_clauses(clauses)
+        except Outcome as out:
+            return out.reply
+
+    def _off_topic(self) -> Declined:
+        kinds = sorted({e.type.lower() for e in self.world.entities.values()})
+        return Declined(reason="off_topic", message=(
+            "I can only help with the workspace: asking me to put things somewhere, pick them up, let go, or "
+            f"move the arm (I know about {', '.join(kinds)})."))
+
+    # clauses -----------------------------------------------------------------------------------
+    def _clauses(self, toks: list[str]) -> list[Clause]:
+        pieces: list[list[str]] = [[]]
+        for i, t in enumerate(toks):
+            if t in (",", ";") or (t in ("and", "then", "also", "plus", "afterwards") and not self._coordinates(toks, i)):
+                if pieces[-1]:
+                    pieces.append([])
+                continue
+            pieces[-1].append(t)
+        clauses = [self._chunk(p) for p in pieces if p]
+        clauses = [c for c in clauses if c.mentions or c.cues]
+        merged: list[Clause] = []
+        for clause in clauses:
+            prev = merged[-1] if merged else None
+            if prev is not None and self._needs_destination(prev) and any(m.prep for m in clause.mentions) \
+                    and not self._self_sufficient(clause):
+                merged[-1] = Clause(prev.tokens + ["and"] + clause.tokens, prev.mentions + clause.mentions,
+                                    prev.cues + clause.cues, prev.other + clause.other)
+            else:
+                merged.append(clause)
+        return merged
+
+    def _coordinates(self, toks: list[str], i: int) -> bool:
+        """``and`` between two modifiers of one noun phrase: ``the red and (the) blue blocks``."""
+        if i == 0 or i + 1 >= len(toks):
+            return False
+        before = toks[i - 1]
+        j = i + 1
+        while j < len(toks) and toks[j] in lexicon.DETERMINERS:
+            j += 1
+        if j >= len(toks):
+            return False
+        after = toks[j]
+        modifier = lambda w: w in lexicon.COLOUR_OF or w in lexicon.POSITION_WORDS  # noqa: E731
+        return modifier(before) and modifier(after)
+
+    def _needs_destination(self, clause: Clause) -> bool:
+        """An object and a placing verb but no destination: ``put the red block`` (and …)."""
+        if not clause.mentions or any(m.prep for m in clause.mentions):
+            return False
+        strong = set(itertools.chain.from_iterable(t.strong_cues for t in TEMPLATES))
+        return not (set(clause.cues) & strong)
+
+    def _self_sufficient(self, clause: Clause) -> bool:
+        strong = set(itertools.chain.from_iterable(t.strong_cues for t in TEMPLATES))
+        return bool(set(clause.cues) & strong) and not clause.mentions[0].prep
+
+    # chunking ----------------------------------------------------------------------------------
+    def _types(self, word: str) -> list:
+        senses = self._type_cache.get(word)
+        if senses is None:
+            senses = self._type_cache[word] = self.world.type_senses(word)
+        return senses
+
+    def _noun_context(self, toks: list[str], i: int) -> bool:
+        if i == 0:
+            return False
+        prev = toks[i - 1]
+        return (prev in lexicon.DETERMINERS or prev in lexicon.PREPOSITIONS or prev in lexicon.COLOUR_OF
+                or prev in lexicon.QUANTIFIERS or prev in lexicon.POSITION_WORDS)
+
+    def _is_cue(self, toks: list[str], i: int) -> bool:
+        t = toks[i]
+        if t not in _ALL_CUES:
+            return False
+        if self._types(t) or self.world.name_entities(t):
+            return not self._noun_context(toks, i)
+        return True
+
+    def _starts_np(self, toks: list[str], i: int) -> bool:
+        t = toks[i]
+        if t in lexicon.DETERMINERS or t in lexicon.QUANTIFIERS or t in lexicon.PRONOUNS or t in lexicon.COLOUR_OF:
+            return True
+        if t in lexicon.ONE_WORDS or self._types(t) or self.world.name_entities(t):
+            return True
+        if t in lexicon.POSITION_WORDS and i + 1 < len(toks):
+            nxt = toks[i + 1]
+            return bool(nxt in lexicon.ONE_WORDS or self._types(nxt) or nxt in lexicon.COLOUR_OF)
+        return False
+
+    def _chunk(self, toks: list[str]) -> Clause:
+        mentions: list[Mention] = []
+        cues: list[str] = []
+        other: list[str] = []
+        prep: str | None = None
+        i, n = 0, len(toks)
+        while i < n:
+            t = toks[i]
+            if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and toks[i + 1] in _ALL_CUES):
+                prep = t
+                i += 1
+                continue
+            if self._is_cue(toks, i):
+                cues.append(t)
+                prep = None
+                i += 1
+                continue
+            if self._starts_np(toks, i):
+                mention, i = self._noun_phrase(toks, i)
+                if mention is not None:
+                    mention.prep = prep
+                    mentions.append(mention)
+                prep = None
+                continue
+            if t not in lexicon.FILLER and t not in lexicon.CONJUNCTIONS and t != "?":
+                other.append(t)
+            i += 1
+        return Clause(toks, mentions, cues, other)
+
+    def _noun_phrase(self, toks: list[str], i: int) -> tuple[Mention | None, int]:
+        m = Mention()
+        j, n = i, len(toks)
+        det = ""
+        while j < n:
+            t = toks[j]
+            has = m.content or m.one or m.unknown
+            if t in lexicon.DETERMINERS:
+                if has:
+                    break
+                det = t
+            elif t in lexicon.QUANTIFIERS:
+                m.quant = True
+                if t == "everything":
+                    m.one = True
+            elif t == "of" and (m.quant or det) and not has:
+                pass
+            elif t in lexicon.PRONOUNS:
+                if has:
+                    break
+                m.pronoun = t
+                m.tokens.append(t)
+                j += 1
+                break
+            elif t in lexicon.COLOUR_OF:
+                canon, syn = lexicon.COLOUR_OF[t]
+                if j + 1 < n and toks[j + 1] in lexicon.COLOUR_OF and f"{t} {toks[j + 1]}" in lexicon.COLOUR_OF:
+                    canon, syn = lexicon.COLOUR_OF[f"{t} {toks[j + 1]}"]
+                m.colours.append((t, canon, syn))
+            elif t in lexicon.POSITION_WORDS and (has or j + 1 < n):
+                m.positions.append((t, lexicon.POSITION_WORDS[t]))
+            elif self._types(t) and not (t in _ALL_CUES and not has and not det and j > 0):
+                m.types.append((t, self._types(t)))
+                if lexicon.singular(t) != t and not self.world.type_senses(t) == []:
+                    m.plural = m.plural or t not in self.world.entities
+            elif self.world.name_entities(t):
+                m.names.append((t, self.world.name_entities(t)))
+            elif t in lexicon.ONE_WORDS:
+                m.one = True
+                m.plural = m.plural or t.endswith("s")
+            elif t in ("and", "or") and self._coordinates(toks, j):
+                pass
+            elif t in lexicon.PREPOSITIONS or t in lexicon.CONJUNCTIONS or t in ("?", ",", ";"):
+                break
+            elif t in _ALL_CUES and self._is_cue(toks, j):
+                break
+            elif t in lexicon.FILLER:
+                if has:
+                    break
+            else:
+                m.unknown.append(t)
+            m.tokens.append(t)
+            j += 1
+        if m.types:
+            m.plural = any(lexicon.singular(w) != w for w, _ in m.types[-1:]) or m.plural
+        if not (m.content or m.one or m.unknown or m.pronoun):
+            if det in ("that", "this", "those", "these"):
+                m.pronoun = det
+                return m, max(j, i + 1)
+            return None, max(j, i + 1)
+        return m, max(j, i + 1)
+
+    # grounding ---------------------------------------------------------------------------------
+    def _ground(self, m: Mention, antecedents: list[EntityInfo]) -> Grounded:
+        world = self.world
+        if m.pronoun:
+            if antecedents:
+                ev = [GroundingEvidence(m.text, e.name, "pronoun", 0.9, "refers to the previous object")
+                      for e in antecedents]
+                return Grounded(m, list(antecedents), ev, 0.9)
+            held = [world.entities[f.args[1]] for f in world.facts
+                    if f.predicate == "holding" and len(f.args) == 2 and f.args[1] in world.entities]
+            if len(held) == 1:
+                ev = [GroundingEvidence(m.text, held[0].name, "pronoun", 0.8, "the entity the gripper holds")]
+                return Grounded(m, held, ev, 0.8)
+            return Grounded(m, [], [], 0.0, unresolved_pronoun=True)
+        cands = list(world.entities.values())
+        evidence: list[GroundingEvidence] = []
+        score = 1.0
+        kind_word = "thing"
+
+        def missing(reason: str, closest: list[EntityInfo]) -> Grounded:
+            return Grounded(m, [], evidence, 0.0,
+                            MissingReference(m.text, reason, tuple(sorted(e.name for e in closest))))
+
+        for word, names in m.names:
+            cands = [e for e in cands if e.name in names]
+            s = 1.0 if word in world.entities else 0.9
+            evidence += [GroundingEvidence(word, e.name, "name", s, f"{word} is in the name {e.name}") for e in cands]
+            score = min(score, s)
+            if not cands:
+                return missing(f"nothing named {word} fits the other words", [])
+        for word, senses in m.types:
+            allowed: set[str] = set()
+            for sense in senses:
+                allowed |= world.descendants(sense.concept)
+            before = cands
+            cands = [e for e in cands if e.type in allowed]
+            sense = next((s for s in senses if any(e.is_a(s.concept) for e in cands)), senses[0])
+            kind_word = lexicon.singular(word)
+            evidence.append(GroundingEvidence(word, sense.concept, sense.how, sense.score, sense.detail))
+            score = min(score, sense.score)
+            if not cands:
+                names = " or ".join(sorted({s.concept for s in senses}))
+                there = [e for e in before]
+                return missing(f"no entity is a {names}" if len(before) == len(world.entities)
+                               else f"none of them is a {names}", there if len(there) < len(world.entities) else [])
+        if m.colours:
+            chosen: list[EntityInfo] = []
+            for word, canon, syn in m.colours:
+                match = [e for e in cands if e.colour == canon]
+                s = 0.9 if syn else 1.0
+                if not match:
+                    match = [e for e in cands if e.colour.split()[-1:] == [canon]]
+                    s = 0.7
+                if not match:
+                    closest = cands if len(cands) < len(world.entities) else []
+                    have = sorted({e.colour for e in closest if e.colour})
+                    tail = f" (the {kind_word}s are {', '.join(have)})" if have and kind_word != "thing" else ""
+                    return missing(f"no {kind_word} is {canon}{tail}", closest)
+                detail = f"{word} -> {canon}" if syn else f"colour {canon}"
+                evidence += [GroundingEvidence(word, e.name, "colour", s, detail) for e in match]
+                score = min(score, s)
+                chosen += [e for e in match if e not in chosen]
+            cands = chosen
+        if m.positions and len(cands) > 1 and all(e.x is not None for e in cands):
+            for word, where in m.positions:
+                ordered = sorted(cands, key=lambda e: e.x)
+                pick = {"left": ordered[0], "right": ordered[-1], "middle": ordered[len(ordered) // 2]}[where]
+                evidence.append(GroundingEvidence(word, pick.name, "position", 0.85,
+                                                  f"the {where}most seen from the camera"))
+                cands = [pick]
+                score = min(score, 0.85)
+        if not m.content and m.unknown and not m.one:
+            return self._ground_by_embedding(m)
+        if m.one and not m.content:
+            score = min(score, 0.85)
+        return Grounded(m, cands, evidence, score)
+
+    def _ground_by_embedding(self, m: Mention) -> Grounded:
+        words = " ".join(m.unknown)
+        hits = self.searcher.search(words, 3, ("Entity", "Concept")) if self.searcher is not None else []
+        if hits and hits[0].score >= EMBED_ACCEPT and (len(hits) < 2 or hits[0].score - hits[1].score >= EMBED_MARGIN):
+            hit = hits[0]
+            ev = [GroundingEvidence(words, hit.name, "embedding", round(hit.score, 3),
+                                    f"nearest node by meaning ({hit.score:.2f})")]
+            if "Entity" in hit.labels and hit.name in self.world.entities:
+                return Grounded(m, [self.world.entities[hit.name]], ev, hit.score)
+            if "Concept" in hit.labels:
+                ents = self.world.of_type(hit.name)
+                if ents:
+                    return Grounded(m, ents, ev, hit.score)
+                return Grounded(m, [], ev, 0.0, MissingReference(m.text, f"no entity is a {hit.name}"))
+        near = f" (nearest: {hits[0].name}, {hits[0].score:.2f})" if hits else ""
+        return Grounded(m, [], [], 0.0, MissingReference(m.text, f"nothing in the world is called {words}{near}"))
+
+    # templates ---------------------------------------------------------------------------------
+    def _similarities(self, text: str) -> np.ndarray:
+        """Best cosine of the clause to each template's descriptions."""
+        vec = self.model.embed([text])[0]
+        scores = self._desc_matrix @ vec
+        best = np.full(len(TEMPLATES), -1.0)
+        for (ti, _), s in zip(self._descriptions, scores):
+            best[ti] = max(best[ti], float(s))
+        return best
+
+    def _read(self, t: GoalTemplate, clause: Clause, grounded: list[Grounded], sim: float) -> Reading:
+        cues = set(clause.cues)
+        strong = bool(cues & set(t.strong_cues))
+        weak = bool(cues & set(t.cues))
+        cue_score = 1.0 if strong else 0.6 if weak else 0.0
+        fills: dict[str, list[tuple[Grounded, float]]] = {r.name: [] for r in t.roles}
+        prep_score = 0.0
+        unused: list[Grounded] = []
+        dest_roles = [r for r in t.roles if r.position == "destination"]
+        obj_roles = [r for r in t.roles if r.position in ("object", "any")]
+
+        def fits(g: Grounded, role: Role) -> bool:
+            return any(e.is_a(role.type) for e in g.entities)
+
+        def place(g: Grounded, roles: list[Role]) -> bool:
+            for role in roles:
+                if fits(g, role) and (not fills[role.name] or role.name in t.plural_roles):
+                    fills[role.name].append((g, 1.0))
+                    return True
+            return False
+
+        for g in grounded:
+            prep = g.mention.prep
+            implicit = prep is None and g.entities and all(e.type == "Pose" for e in g.entities)
+            if prep is not None and prep in t.prepositions and place(g, dest_roles):
+                prep_score = max(prep_score, 1.0)
+            elif implicit and place(g, dest_roles):
+                prep_score = max(prep_score, 0.8)
+            elif prep is not None and prep in PLACEMENT_PREPS and place(g, dest_roles):
+                prep_score = max(prep_score, 0.5)
+            elif prep is None and place(g, obj_roles):
+                pass
+            elif prep in lexicon.SOURCE_PREPS:
+                pass  # where it comes from: understood, not part of the goal
+            elif prep is None and place(g, dest_roles):
+                prep_score = max(prep_score, 0.3)
+            elif g.entities and all(e.is_a("Gripper") for e in g.entities) and any(
+                    r.type == "Gripper" for r in t.roles) is False:
+                pass  # the agent addressed ("robot, …")
+            else:
+                unused.append(g)
+        rank = 0.5 * cue_score + 0.3 * prep_score + 0.4 * max(sim, 0.0)
+        reading = Reading(t, rank)
+        if unused:
+            g = unused[0]
+            what = ", ".join(e.phrase for e in g.entities[:3]) or g.mention.text
+            reading.problem, reading.reason = "mismatch", f"{what} has no role in '{t.summary}'"
+            reading.rank -= 0.5
+            return reading
+        chosen: dict[str, list[EntityInfo]] = {}
+        evidence: list[GroundingEvidence] = []
+        ground_score = 1.0
+        for role in t.roles:
+            entries = fills[role.name]
+            if not entries:
+                if role.default and (strong or not role.default_when_cued):
+                    options = self.world.of_type(role.type)
+                    if len(options) == 1:
+                        chosen[role.name] = options
+                        s = 0.95 if not role.default_when_cued else 0.9
+                        evidence.append(GroundingEvidence(
+                            "(implied)", options[0].name, "default", s, f"the only {role.type} in the world"))
+                        ground_score = min(ground_score, s)
+                        continue
+                    if options:
+                        reading.problem, reading.words = "ambiguous", f"the {role.type.lower()}"
+                        reading.candidates = tuple(e.name for e in options)
+                        reading.reason = f"which {role.type.lower()}?"
+                        return reading
+                if role.in_fact:
+                    reading.problem, reading.words = "missing", role.name
+                    reading.reason = f"no {role.name} given"
+                    reading.candidates = tuple(e.name for e in self.world.of_type(role.type))
+                    reading.rank -= 0.1
+                    return reading
+                continue
+            ents: list[EntityInfo] = []
+            for g, _ in entries:
+                fitting = [e for e in g.entities if e.is_a(role.type)]
+                if len(fitting) > 1 and not g.mention.many:
+                    reading.problem, reading.words = "ambiguous", g.mention.text
+                    reading.candidates = tuple(e.name for e in fitting)
+                    reading.reason = f"{len(fitting)} entities fit '{g.mention.text}'"
+                    return reading
+                ents += [e for e in fitting if e not in ents]
+                evidence += [ev for ev in g.evidence if ev.node in {e.name for e in fitting}
+                             or ev.how in ("type", "synonym", "embedding")]
+                ground_score = min(ground_score, g.score)
+            chosen[role.name] = ents
+        facts = []
+        for combo in itertools.product(*(chosen[a] for a in t.args)):
+            names = tuple(e.name for e in combo)
+            if len(set(names)) < len(names):
+                continue
+            facts.append(Fact(t.predicate, names))
+        if not facts:
+            reading.problem, reading.reason = "mismatch", "an entity cannot stand in a relation to itself"
+            return reading
+        for combo in {tuple(self.world.entities[a].type for a in f.args) for f in facts}:
+            if not self.world.supports(t.predicate, combo):
+                reading.problem = "unsupported"
+                reading.reason = (f"the domain cannot express '{t.summary}' for a {' and a '.join(combo)}: "
+                                  f"no action uses {t.predicate}({', '.join(combo)})")
+                reading.facts = facts
+                return reading
+        for cue in sorted(cues & set(t.cues + t.strong_cues)):
+            evidence.append(GroundingEvidence(cue, f"template:{t.name}", "cue", 1.0 if cue in t.strong_cues else 0.6))
+        if strong or (weak and prep_score >= 0.8):
+            base = 0.95
+        elif prep_score >= 0.8 or (weak and prep_score > 0):
+            base = 0.85
+        elif weak:
+            base = 0.75
+        elif prep_score > 0:
+            base = 0.65
+        else:
+            base = min(0.9, sim)
+        reading.confidence = base * ground_score
+        reading.facts = facts
+        reading.evidence = evidence
+        reading.objects = chosen.get("object", [])
+        reading.destination = {r.name: chosen.get(r.name, []) for r in t.roles if r.position == "destination"}
+        return reading
+
+    def _read_clause(self, clause: Clause, antecedents: list[EntityInfo]) -> tuple[Reading, list[Reading]]:
+        grounded = [self._ground(m, antecedents) for m in clause.mentions]
+        missing = [g.missing for g in grounded if g.missing is not None]
+        if missing:
+            raise Outcome(self._not_found(missing, [ev for g in grounded for ev in g.evidence]))
+        for g in grounded:
+            if g.unresolved_pronoun:
+                blocks = tuple(e.name for e in self.world.of_type("Block"))
+                raise Outcome(Clarification(
+                    question=f"What does '{g.mention.text}' refer to? " + self._choices(blocks),
+                    words=g.mention.text, candidates=blocks))
+        sims = self._similarities(clause.text)
+        readings = [self._read(t, clause, grounded, float(sims[i])) for i, t in enumerate(TEMPLATES)]
+        readings.sort(key=lambda r: (r.problem in ("", "ambiguous", "missing", "unsupported"), r.rank), reverse=True)
+        return readings[0], readings
+
+    # assembling the reply ----------------------------------------------------------------------
+    def _parse_clauses(self, clauses: list[Clause]) -> ParseResult:
+        facts: list[Fact] = []
+        templates: list[str] = []
+        evidence: list[GroundingEvidence] = []
+        alternatives: list[GoalAlternative] = []
+        confidence = 1.0
+        antecedents: list[EntityInfo] = []
+        previous: Reading | None = None
+        for clause in clauses:
+            best, readings = self._read_clause(clause, antecedents)
+            if previous is not None and not clause.cues and all(m.prep is None for m in clause.mentions) \
+                    and best.problem in ("missing", "mismatch", "ambiguous") and previous.destination:
+                best = self._ellipsis(previous, clause, antecedents) or best
+            if best.problem:
+                raise Outcome(self._problem(best, readings))
+            for f in best.facts:
+                if f not in facts:
+                    facts.append(f)
+                    templates.append(best.template.name)
+            evidence += best.evidence
+            confidence = min(confidence, best.confidence * self._margin(best, readings))
+            alternatives += [self._alternative(r) for r in readings[:4]]
+            antecedents = best.objects or antecedents
+            previous = best
+        facts, templates, notes = self._consolidate(facts, templates)
+        goal = Goal(facts=tuple(facts))
+        confidence = round(confidence, 3)
+        return ParsedGoal(
+            goal=goal, text=" and ".join(str(f) for f in facts), confidence=confidence,
+            needs_confirmation=confidence < self.confirm_below, templates=tuple(templates),
+            evidence=tuple(dict.fromkeys(evidence)), alternatives=tuple(alternatives), notes=tuple(notes),
+        )
+
+    def _ellipsis(self, previous: Reading, clause: Clause, antecedents: list[EntityInfo]) -> Reading | None:
+        """``… and the blue one too``: the previous relation and destination, for new objects."""
+        grounded = [self._ground(m, antecedents) for m in clause.mentions]
+        t = previous.template
+        obj_role = next((r for r in t.roles if r.name == "object"), None)
+        if obj_role is None:
+            return None
+        objs: list[EntityInfo] = []
+        evidence = []
+        score = 1.0
+        for g in grounded:
+            fitting = [e for e in g.entities if e.is_a(obj_role.type)]
+            if not fitting:
+                return None
+            if len(fitting) > 1 and not g.mention.many:
+                return Reading(t, 0, problem="ambiguous", words=g.mention.text,
+                               candidates=tuple(e.name for e in fitting), reason="ambiguous")
+            objs += fitting
+            evidence += g.evidence
+            score = min(score, g.score)
+        dests = [previous.destination[a] for a in t.args if a in previous.destination]
+        facts = []
+        for o in objs:
+            for combo in itertools.product(*dests):
+                args = [o.name] + [e.name for e in combo] if t.args[0] == "object" else None
+                if args and len(set(args)) == len(args):
+                    facts.append(Fact(t.predicate, tuple(args)))
+        if not facts:
+            return None
+        return Reading(t, previous.rank, confidence=previous.confidence * score * 0.95, facts=facts,
+                       evidence=evidence, objects=objs, destination=previous.destination)
+
+    def _margin(self, best: Reading, readings: list[Reading]) -> float:
+        for r in readings[1:]:
+            if r.problem == "" and set(r.facts) != set(best.facts) and best.rank - r.rank < 0.1:
+                return 0.75
+        return 1.0
+
+    def _alternative(self, r: Reading) -> GoalAlternative:
+        return GoalAlternative(template=r.template.name, score=round(r.rank, 3),
+                               facts=tuple(str(f) for f in r.facts), rejected_because=r.reason)
+
+    def _consolidate(self, facts: list[Fact], templates: list[str]) -> tuple[list[Fact], list[str], list[str]]:
+        notes: list[str] = []
+        placed: dict[str, list[Fact]] = {}
+        for f in facts:
+            if f.predicate in ("in", "on") and f.args:
+                placed.setdefault(f.args[0], []).append(f)
+        keep = []
+        for f, t in zip(facts, templates):
+            if f.predicate == "holding" and len(f.args) == 2 and f.args[1] in placed:
+                notes.append(f"{f} is a step towards {placed[f.args[1]][0]}, not part of the goal")
+                continue
+            keep.append((f, t))
+        for obj, where in placed.items():
+            if len({(w.predicate, w.args[1:]) for w in where}) > 1:
+                raise Outcome(Declined(reason="conflict", message=(
+                    f"{self._phrase(obj)} cannot be both " + " and ".join(self._fact_phrase(w) for w in where)
+                    + "; which one do you want?")))
+        holds = [f for f, _ in keep if f.predicate == "holding"]
+        if len({f.args[0] for f in holds}) < len(holds):
+            raise Outcome(Declined(reason="conflict", message=(
+                "The gripper can hold one block at a time: " + ", ".join(str(f) for f in holds))))
+        for f, _ in keep:
+            if f in self.world.facts:
+                notes.append(f"{f} holds already")
+            elif not self.world.achievable(f):
+                notes.append(f"no action of the domain makes {f} true")
+        return [f for f, _ in keep], [t for _, t in keep], notes
+
+    def _phrase(self, name: str) -> str:
+        e = self.world.entities.get(name)
+        return e.phrase if e else name
+
+    def _fact_phrase(self, f: Fact) -> str:
+        if f.predicate == "in":
+            return f"in {self._phrase(f.args[1])}"
+        if f.predicate == "on":
+            return f"on {self._phrase(f.args[1])}"
+        return str(f)
+
+    def _choices(self, names: tuple[str, ...]) -> str:
+        phrases = [self._phrase(n) for n in names]
+        if not phrases:
+            return ""
+        if len(phrases) == 1:
+            return f"Did you mean {phrases[0]}?"
+        return f"Did you mean {', '.join(phrases[:-1])} or {phrases[-1]}?"
+
+    def _problem(self, best: Reading, readings: list[Reading]) -> ParseResult:
+        t = best.template
+        if best.problem == "ambiguous":
+            return Clarification(
+                question=f"Which one do you mean by '{best.words}'? {self._choices(best.candidates)}",
+                words=best.words, candidates=best.candidates, evidence=tuple(best.evidence))
+        if best.problem == "missing":
+            options: list[str] = []
+            for r in readings:
+                if r.problem == "missing" and r.rank >= best.rank - 0.3:
+                    options += [c for c in r.candidates if c not in options]
+            what = "it"
+            if best.words == "object":
+                question = f"What should I {t.summary.split('{')[0].strip() or 'use'}? " + self._choices(tuple(options))
+                question = "Which object do you mean? " + self._choices(tuple(options))
+            else:
+                question = f"Where should I put {what}? " + self._choices(tuple(options))
+            return Clarification(question=question, words=best.words, candidates=tuple(options))
+        if best.problem == "unsupported":
+            return Declined(reason="unsupported", message=f"That goal is not supported: {best.reason}.")
+        return Declined(reason="unsupported", message=f"I cannot make a goal of that: {best.reason}.")
+
+    def _not_found(self, missing: list[MissingReference], evidence: list[GroundingEvidence]) -> NotFoundInWorld:
+        parts = [f"'{m.words}': {m.reason}" for m in missing]
+        return NotFoundInWorld(message="Not in the world: " + "; ".join(parts) + ".", missing=tuple(missing),
+                               evidence=tuple(evidence))

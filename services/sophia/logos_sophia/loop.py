@@ -1,0 +1,274 @@
+"""The cognitive loop: plan → validate → imagine → execute → monitor → replan, free of transport.
+
+`GoalRunner` talks to the world model and the physical world through two small ports, so the same
+logic runs over the bus (`node.py`) and in-process (the loop benchmark's baseline).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import msgspec
+
+from logos_shared.domain import DomainModel, Goal
+from logos_shared.errors import LogosError
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange
+from logos_shared.messages.sophia import Progress
+from logos_shared.plans import GOAL, INIT, Plan, PlanStep
+from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
+from logos_sophia import records
+from logos_sophia.planning import PlanFound, solve
+
+log = logging.getLogger("logos.sophia")
+
+MAX_PLANS = 6
+"""Plans tried for one goal (imagined failures and replans from observation together)."""
+
+
+class GraphPort(Protocol):
+    def domain(self) -> tuple[DomainModel, Mapping[str, str]]: ...
+    def commit(self, change: GraphChange, reason: str) -> None: ...
+
+
+class WorldPort(Protocol):
+    def observe(self) -> ObservedState: ...
+    def simulate(self, steps: Sequence[Step], rollout_id: str) -> RolloutResult: ...
+    def execute(self, step: Step) -> StepOutcome: ...
+
+
+@dataclass
+class Attempt:
+    plan_id: str
+    plan: Plan
+    outcome: str
+    """"rehearsal failed: …", "mismatch after …", "achieved", …"""
+    props: dict = field(default_factory=dict)
+    """The Plan node's properties as committed."""
+    running: int | None = None
+    """The step being executed, if any."""
+
+
+@dataclass
+class GoalRecord:
+    goal_id: str
+    goal: Goal
+    status: str = "received"
+    attempts: list[Attempt] = field(default_factory=list)
+    detail: str = ""
+
+
+def apply_step(facts: frozenset[Fact], step: PlanStep) -> frozenset[Fact]:
+    return (facts - set(step.deletes)) | set(step.causes)
+
+
+def goal_holds(goal: Goal, facts: frozenset[Fact]) -> bool:
+    return set(goal.facts) <= facts and not (set(goal.facts_not) & facts)
+
+
+def backward_chain(plan: Plan) -> list[str]:
+    """The goal traced back through causal links: each fact, and the step that causes it, deepest last."""
+    lines: list[str] = []
+    seen: set[int] = set()
+    shown: set[tuple[int, Fact]] = set()
+    frontier = [link for link in plan.causal_links if link.consumer == GOAL]
+    depth = {GOAL: 0}
+    while frontier:
+        link = frontier.pop(0)
+        if (link.producer, link.fact) in shown:
+            continue
+        shown.add((link.producer, link.fact))
+        level = depth[link.consumer] + 1
+        if link.producer == INIT:
+            lines.append(f"{'  ' * level}{link.literal} ← holds now")
+            continue
+        step = plan.steps[link.producer]
+        lines.append(f"{'  ' * level}{link.literal} ← {step.signature}")
+        if link.producer in seen:
+            continue
+        seen.add(link.producer)
+        depth[link.producer] = level
+        frontier.extend(l for l in plan.causal_links if l.consumer == link.producer and l.producer != INIT)
+    return lines
+
+
+class GoalRunner:
+    """Achieves one goal: every stage is published as a `Progress` event and recorded in the HCG."""
+
+    def __init__(self, graph: GraphPort, world: WorldPort, publish: Callable[[Progress], None],
+                 time_limit_s: float = 10.0, step_delay_s: float = 0.0) -> None:
+        self.graph = graph
+        self.world = world
+        self.publish = publish
+        self.time_limit_s = time_limit_s
+        self.step_delay_s = step_delay_s
+
+    def _say(self, record: GoalRecord, stage: str, message: str, **extra) -> None:
+        self.publish(Progress(goal_id=record.goal_id, stage=stage, message=message, **extra))
+
+    def sync_state(self) -> tuple[DomainModel, Mapping[str, str], ObservedState]:
+        """Observe the world and move the HCG's current states to what is observed."""
+        observed = self.world.observe()
+        model, uuids = self.graph.domain()
+        facts = frozenset(observed.facts)
+        if facts != frozenset(model.facts):
+            self.graph.commit(records.state_move(model.facts, facts, uuids), "observed state")
+            model = msgspec.structs.replace(model, facts=tuple(sorted(facts)))
+        return model, uuids, observed
+
+    def run(self, record: GoalRecord, execute: bool = True) -> GoalRecord:
+        """Plan, rehearse and (if `execute`) carry out the goal, replanning as needed."""
+        goal = record.goal
+        self._say(record, "received", f"goal {', '.join(map(str, goal.facts))}")
+        excluded: list[str] = []
+        try:
+            model, uuids, _ = self.sync_state()
+            self._say(record, "state", "current state read from the HCG", facts=model.facts)
+            while len(record.attempts) < MAX_PLANS:
+                result = solve(model, goal, time_limit=self.time_limit_s, exclude_actions=excluded)
+                if not isinstance(result, PlanFound):
+                    reason = getattr(result, "reason", None) or f"search stopped at its {result.which} limit"
+                    tried = "; ".join(f"{a.plan_id[:8]}: {a.outcome}" for a in record.attempts)
+                    return self._fail(record, f"no plan: {reason}" + (f" (tried {tried})" if tried else ""))
+                plan = result.plan
+                self._say(record, "chain", "backward chain from the goal:\n" + "\n".join(backward_chain(plan)))
+                plan_id = records.new_id()
+                attempt = Attempt(plan_id, plan, "planned")
+                record.attempts.append(attempt)
+                props = attempt.props = self._commit_plan(record, plan_id, plan, model, uuids)
+                self._say(record, "planned", "\n".join(f"{s.index}: {s.signature}" for s in plan.steps),
+                          plan_id=plan_id)
+                self._say(record, "validated", "the plan conforms to the shapes", plan_id=plan_id)
+                rollout = self.world.simulate([Step(s.schema, s.args, records.step_uuid(plan_id, s.index))
+                                               for s in plan.steps], plan_id)
+                if not rollout.success:
+                    idx = rollout.first_failure_index or 0
+                    failure = rollout.outcomes[idx].failure
+                    why = failure.describe() if failure is not None else "failed"
+                    attempt.outcome = f"rehearsal of {plan.steps[idx].signature} failed: {why}"
+                    self._record_failure(plan_id, props, plan, idx, why)
+                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, step=idx, failure=why)
+                    excluded.append(plan.steps[idx].signature)
+                    self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
+                    continue
+                self._say(record, "imagined", f"rehearsal succeeded ({len(rollout.outcomes)} steps)", plan_id=plan_id)
+                if not execute:
+                    attempt.outcome = "rehearsed"
+                    record.status = "rehearsed"
+                    return record
+                done, model = self._execute(record, plan_id, props, plan, model, uuids)
+                if done:
+                    return record
+            return self._fail(record, f"gave up after {MAX_PLANS} plans")
+        except LogosError as exc:
+            return self._fail(record, str(exc))
+
+    # stages ------------------------------------------------------------------------------------
+    def _commit_plan(self, record, plan_id, plan, model, uuids) -> dict:
+        change = records.plan_change(plan_id, plan, record.goal, model, uuids)
+        props = dict(change.upsert_nodes[0].properties)
+        props["description"] = f"goal {record.goal_id}"
+        change = msgspec.structs.replace(
+            change, upsert_nodes=(msgspec.structs.replace(change.upsert_nodes[0], properties=props),)
+            + change.upsert_nodes[1:])
+        self.graph.commit(change, f"plan {plan_id}")
+        return props
+
+    def _step_props(self, plan_id: str, step: PlanStep) -> dict:
+        return {"name": step.signature, "action": step.schema, "args": list(step.args), "index": step.index,
+                "planned_time": float(step.index)}
+
+    def _record_failure(self, plan_id, props, plan, idx, why) -> None:
+        step_props = {**self._step_props(plan_id, plan.steps[idx]), "description": f"imagined failure: {why}"}
+        self.graph.commit(records.status_change(plan_id, props, "failed", {idx: (step_props, "failed")}),
+                          f"imagined failure in {plan_id}")
+
+    def _execute(self, record, plan_id, props, plan, model, uuids) -> tuple[bool, DomainModel]:
+        """Run the steps; (True, model) when the goal was observed, (False, model-from-observation) to replan."""
+        attempt = record.attempts[-1]
+        self.graph.commit(records.status_change(plan_id, props, "running"), f"executing {plan_id}")
+        expected = frozenset(model.facts)
+        for step in plan.steps:
+            if step.index and self.step_delay_s:
+                time.sleep(self.step_delay_s)
+            if step.index:
+                observed = frozenset(self.world.observe().facts)
+                if observed != expected:
+                    return False, self._mismatch(record, plan_id, props, plan, step.index, model, uuids, expected,
+                                                 observed, f"before {step.signature}")
+            self._say(record, "executing", step.signature, plan_id=plan_id, step=step.index)
+            step_props = self._step_props(plan_id, step)
+            self.graph.commit(records.status_change(plan_id, props, "running", {step.index: (step_props, "running")}),
+                              f"step {step.index} running")
+            attempt.running = step.index
+            outcome = self.world.execute(Step(step.schema, step.args, records.step_uuid(plan_id, step.index)))
+            observed = frozenset(outcome.observed.facts)
+            self.graph.commit(records.state_move(model.facts, observed, uuids), f"observed after step {step.index}")
+            model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
+            status = "done" if outcome.success else "failed"
+            if not outcome.success:
+                step_props["description"] = f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
+            self.graph.commit(records.status_change(plan_id, props, "running", {step.index: (step_props, status)}),
+                              f"step {step.index} {status}")
+            attempt.running = None
+            self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, step=step.index,
+                      facts=tuple(sorted(observed)),
+                      failure=outcome.failure.describe() if outcome.failure else "")
+            expected = apply_step(expected, step)
+            if not outcome.success or observed != expected:
+                return False, self._mismatch(record, plan_id, props, plan, step.index, model, uuids, expected,
+                                             observed, f"after {step.signature}")
+        final = frozenset(self.world.observe().facts)
+        if goal_holds(record.goal, final):
+            self.graph.commit(records.status_change(plan_id, props, "done"), f"{plan_id} done")
+            attempt.outcome = "achieved"
+            record.status = "achieved"
+            self._say(record, "achieved", "goal achieved: observed in the physics", plan_id=plan_id,
+                      facts=tuple(sorted(final)))
+            return True, model
+        return False, self._mismatch(record, plan_id, props, plan, len(plan.steps), model, uuids, expected, final,
+                                     "at the end")
+
+    def _mismatch(self, record, plan_id, props, plan, index, model, uuids, expected, observed, where) -> DomainModel:
+        missing = sorted(expected - observed)
+        extra = sorted(observed - expected)
+        text = (f"observed state differs from what the plan caused {where}: "
+                f"missing {', '.join(map(str, missing)) or 'nothing'}; unexpected {', '.join(map(str, extra)) or 'nothing'}")
+        record.attempts[-1].outcome = f"mismatch {where}"
+        self.graph.commit(records.status_change(plan_id, props, "failed"), f"{plan_id} interrupted")
+        if frozenset(model.facts) != observed:
+            self.graph.commit(records.state_move(model.facts, observed, uuids), "observed state")
+        self._say(record, "mismatch", text, plan_id=plan_id, step=index if index < len(plan.steps) else None,
+                  facts=tuple(sorted(observed)))
+        self._say(record, "replanning", "planning again from the observed state", plan_id=plan_id)
+        return msgspec.structs.replace(model, facts=tuple(sorted(observed)))
+
+    def _fail(self, record: GoalRecord, why: str) -> GoalRecord:
+        record.status = "failed"
+        record.detail = why
+        for attempt in record.attempts:
+            if attempt.outcome in ("planned", "running"):
+                attempt.outcome = "abandoned"
+        self._mark_abandoned(record)
+        self._say(record, "failed", why)
+        return record
+
+    def _mark_abandoned(self, record: GoalRecord) -> None:
+        """Nothing stays marked running: the last plan, and the step it was running, are marked failed."""
+        if not record.attempts or not record.attempts[-1].props:
+            return
+        attempt = record.attempts[-1]
+        props = {**attempt.props, "description": f"goal {record.goal_id}: {record.detail}"[:500]}
+        steps = {}
+        if attempt.running is not None:
+            step = attempt.plan.steps[attempt.running]
+            steps[step.index] = ({**self._step_props(attempt.plan_id, step), "description": record.detail[:500]},
+                                 "failed")
+        try:
+            self.graph.commit(records.status_change(attempt.plan_id, props, "failed", steps), "goal failed")
+        except LogosError:
+            log.exception("could not mark plan %s failed", attempt.plan_id)

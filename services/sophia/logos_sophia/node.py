@@ -1,0 +1,242 @@
+"""The sophia process: planner, executor and imagination loop over the bus."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import threading
+from collections.abc import Mapping, Sequence
+from datetime import datetime, timezone
+
+from logos_shared.domain import DomainModel, Goal
+from logos_shared.errors import InvalidChange, NotFound
+from logos_shared.facts import Fact
+from logos_shared.graph import GraphChange, ValidationReport
+from logos_shared.messages import hcg_store as hcg
+from logos_shared.messages import sophia as msg
+from logos_shared.messages import talos
+from logos_shared.node import Node, run_node
+from logos_shared.plans import Plan, PlanStep
+from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
+from logos_sophia import records
+from logos_sophia.loop import GoalRecord, GoalRunner
+from logos_sophia.planning import PlanFound, build_plan, explain_order, explain_step, solve
+from logos_sophia.recording import GoalRecording
+
+log = logging.getLogger("logos.sophia")
+
+PHYSICS_TIMEOUT_S = 60.0
+
+
+class BusGraph:
+    """The HCG through hcg-store, with the domain model cached until a change event arrives."""
+
+    def __init__(self, node: SophiaNode) -> None:
+        self._bus = node.bus
+        self._cached: tuple[DomainModel, Mapping[str, str]] | None = None
+        self._lock = threading.Lock()
+
+    def invalidate(self, _event=None) -> None:
+        with self._lock:
+            self._cached = None
+
+    def domain(self) -> tuple[DomainModel, Mapping[str, str]]:
+        with self._lock:
+            if self._cached is None:
+                reply = self._bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel())
+                self._cached = (reply.model, reply.uuids)
+            return self._cached
+
+    def submit(self, change: GraphChange, reason: str) -> hcg.Committed | hcg.Rejected:
+        reply = self._bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=reason), timeout=30)
+        self.invalidate()
+        return reply
+
+    def commit(self, change: GraphChange, reason: str) -> None:
+        reply = self.submit(change, reason)
+        if isinstance(reply, hcg.Rejected):
+            text = "; ".join(f"{v.focus_node} {v.path or ''}: {v.message}" for v in reply.violations[:5])
+            raise InvalidChange(f"the HCG rejected {reason}: {text}", violations=len(reply.violations))
+
+
+class BusWorld:
+    """Talos over the bus; every observed state also goes to the goal's recording."""
+
+    def __init__(self, node: SophiaNode, recording: GoalRecording | None) -> None:
+        self._bus = node.bus
+        self._recording = recording
+
+    def observe(self) -> ObservedState:
+        return self._bus.call(talos.OBSERVE, talos.Observe(), timeout=PHYSICS_TIMEOUT_S).state
+
+    def simulate(self, steps: Sequence[Step], rollout_id: str) -> RolloutResult:
+        result = self._bus.call(talos.SIMULATE, talos.Simulate(steps=tuple(steps), rollout_id=rollout_id),
+                                timeout=PHYSICS_TIMEOUT_S).result
+        if self._recording is not None:
+            for outcome in result.outcomes:
+                self._recording.state(f"imagined/{rollout_id[:8]}", outcome.observed)
+        return result
+
+    def execute(self, step: Step) -> StepOutcome:
+        outcome = self._bus.call(talos.EXECUTE, talos.Execute(step=step), timeout=PHYSICS_TIMEOUT_S).outcome
+        if self._recording is not None:
+            self._recording.state("world", outcome.observed)
+        return outcome
+
+
+class SophiaNode(Node):
+    """Plans from the HCG, rehearses in Talos, executes, monitors and explains."""
+
+    service = msg.SERVICE
+
+    def on_configure(self) -> None:
+        self.graph = BusGraph(self)
+        self.goals: dict[str, GoalRecord] = {}
+        self.plans: dict[str, Plan] = {}
+        self.subscribe(hcg.CHANGES, self.graph.invalidate)
+        self.serve(msg.PLAN, self.plan)
+        self.serve(msg.ACHIEVE, self.achieve)
+        self.serve(msg.GET_GOAL, self.get_goal)
+        self.serve(msg.EXPLAIN_STEP, self.explain_step)
+        self.serve(msg.EXPLAIN_ORDER, self.explain_order)
+
+    # planning ----------------------------------------------------------------------------------
+    def plan(self, req: msg.PlanGoal) -> msg.PlanReady | msg.NoPlan:
+        model, uuids = self.graph.domain()
+        result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions)
+        if not isinstance(result, PlanFound):
+            if hasattr(result, "reason"):
+                return msg.NoPlan(kind="unsolvable", reason=result.reason, unreachable=result.unreachable)
+            return msg.NoPlan(kind="limit_reached", reason=f"the search reached its {result.which} limit")
+        plan_id = records.new_id()
+        reply = self.graph.submit(records.plan_change(plan_id, result.plan, req.goal, model, uuids), f"plan {plan_id}")
+        if isinstance(reply, hcg.Rejected):
+            return msg.PlanReady(plan_id=plan_id, plan=result.plan, status="rejected",
+                                 validation=ValidationReport(conforms=False, violations=reply.violations))
+        self.plans[plan_id] = result.plan
+        return msg.PlanReady(plan_id=plan_id, plan=result.plan, status="validated",
+                             validation=ValidationReport(conforms=True))
+
+    def achieve(self, req: msg.Achieve) -> msg.AchieveAccepted:
+        record = GoalRecord(records.new_id(), req.goal)
+        self.goals[record.goal_id] = record
+        threading.Thread(target=self._run_goal, args=(record, req), daemon=True,
+                         name=f"goal-{record.goal_id[:8]}").start()
+        return msg.AchieveAccepted(goal_id=record.goal_id)
+
+    def _run_goal(self, record: GoalRecord, req: msg.Achieve) -> None:
+        recording = self._recording_for(record.goal_id)
+
+        def publish(event: msg.Progress) -> None:
+            if recording is not None:
+                recording.progress(event)
+            self.bus.publish(msg.PROGRESS, event)
+
+        runner = GoalRunner(self.graph, BusWorld(self, recording), publish, step_delay_s=req.step_delay_s)
+        try:
+            runner.run(record, execute=req.execute)
+        except Exception as exc:  # the goal fails; the service keeps serving
+            log.exception("goal %s crashed", record.goal_id)
+            record.status, record.detail = "failed", f"{type(exc).__name__}: {exc}"
+            publish(msg.Progress(goal_id=record.goal_id, stage="failed", message=record.detail))
+        finally:
+            for attempt in record.attempts:
+                self.plans[attempt.plan_id] = attempt.plan
+                if recording is not None:
+                    recording.plan(attempt.plan_id, attempt.plan)
+            if recording is not None:
+                recording.close()
+            self.bus.publish(msg.PROGRESS, msg.Progress(
+                goal_id=record.goal_id, stage="recorded",
+                message=f"recording written to {recording.path}" if recording else "no recording was made"))
+
+    def _recording_for(self, goal_id: str) -> GoalRecording | None:
+        try:
+            reply = self.bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
+        except Exception:
+            log.exception("no entity geometry for the recording")
+            return None
+        sizes, colours = {}, {}
+        for n in reply.nodes:
+            p = n.properties
+            if "Entity" in n.labels and all(k in p for k in ("size_x", "size_y", "size_z")):
+                sizes[str(p["name"])] = (float(p["size_x"]), float(p["size_y"]), float(p["size_z"]))
+                colours[str(p["name"])] = str(p.get("colour", ""))
+        stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S")
+        path = self.config.home_path / "recordings" / f"goal-{stamp}-{goal_id[:8]}.rrd"
+        return GoalRecording(path, goal_id, sizes, colours)
+
+    def get_goal(self, req: msg.GetGoal) -> msg.GoalReport:
+        record = self.goals.get(req.goal_id)
+        if record is not None:
+            return msg.GoalReport(goal_id=record.goal_id, status=record.status,
+                                  plans=tuple(a.plan_id for a in record.attempts), detail=record.detail)
+        plans = [n for n in self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes
+                 if str(n.properties.get("description", "")).startswith(f"goal {req.goal_id}")]
+        if not plans:
+            raise NotFound(f"no goal {req.goal_id}", goal_id=req.goal_id)
+        newest = plans[0]
+        return msg.GoalReport(goal_id=req.goal_id, status=str(newest.properties.get("status")),
+                              plans=tuple(p.uuid for p in plans), detail=str(newest.properties.get("description")))
+
+    # explaining --------------------------------------------------------------------------------
+    def _plan(self, plan_id: str) -> Plan:
+        plan = self.plans.get(plan_id)
+        if plan is None:
+            plan = self.plans[plan_id] = self._load_plan(plan_id)
+        return plan
+
+    def _load_plan(self, plan_id: str) -> Plan:
+        """Rebuild a plan from the HCG: its steps with their states; causal links are recomputed."""
+        reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
+        by_uuid = {n.uuid: n for n in reply.nodes}
+        plan_node = by_uuid[plan_id]
+        effects: dict[str, dict[str, list[Fact]]] = {}
+        for rel in reply.rels:
+            if rel.type in ("REQUIRES", "CAUSES", "DELETES") and rel.end in by_uuid:
+                state = by_uuid[rel.end].properties
+                effects.setdefault(rel.start, {}).setdefault(rel.type, []).append(
+                    Fact(str(state["predicate"]), tuple(str(a) for a in state["args"])))
+        steps = []
+        for n in by_uuid.values():
+            if "PlanStep" in n.labels:
+                e = effects.get(n.uuid, {})
+                steps.append(PlanStep(index=int(n.properties["index"]), schema=str(n.properties["action"]),
+                                      args=tuple(str(a) for a in n.properties["args"]),
+                                      requires=tuple(sorted(e.get("REQUIRES", []))),
+                                      causes=tuple(sorted(e.get("CAUSES", []))),
+                                      deletes=tuple(sorted(e.get("DELETES", [])))))
+        steps.sort(key=lambda s: s.index)
+        goal = Goal(facts=tuple(Fact.parse(g) for g in plan_node.properties.get("goal", [])
+                                if not str(g).startswith("not ")))
+        produced: set[Fact] = set()
+        init: set[Fact] = set()
+        for step in steps:
+            init |= set(step.requires) - produced
+            produced |= set(step.causes)
+        init |= set(goal.facts) - produced
+        return build_plan(steps, init, goal)
+
+    def explain_step(self, req: msg.ExplainStep) -> msg.ExplanationReply:
+        plan = self._plan(req.plan_id)
+        self._check_step(plan, req.step)
+        return msg.ExplanationReply(plan=plan, answer=explain_step(plan, req.step))
+
+    def explain_order(self, req: msg.ExplainOrder) -> msg.ExplanationReply:
+        plan = self._plan(req.plan_id)
+        self._check_step(plan, req.before)
+        self._check_step(plan, req.after)
+        return msg.ExplanationReply(plan=plan, answer=explain_order(plan, req.before, req.after))
+
+    @staticmethod
+    def _check_step(plan: Plan, index: int) -> None:
+        if index >= len(plan.steps):
+            raise NotFound(f"the plan has no step {index} (it has {len(plan.steps)})", step=index)
+
+
+def main() -> int:
+    return run_node(SophiaNode)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

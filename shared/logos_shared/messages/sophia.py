@@ -1,0 +1,123 @@
+"""Requests, replies and events of sophia: planning, achieving goals, explaining plans."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import msgspec
+
+from logos_shared.domain import Goal
+from logos_shared.facts import Fact
+from logos_shared.graph import ValidationReport
+from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
+from logos_shared.plans import Explanation, Plan
+
+SERVICE = "sophia"
+
+Seconds = Annotated[float, msgspec.Meta(gt=0, le=600)]
+
+
+class PlanGoal(Message, tag="plan_goal"):
+    """Plan for a goal from the HCG's current state; the plan is validated and written to the HCG."""
+
+    goal: Goal
+    exclude_actions: tuple[str, ...] = ()
+    """Ground steps the plan must not use, e.g. ``MoveToPlace(gripper, red_block, red_block, target_bin)``."""
+    time_limit_s: Seconds = 10.0
+
+
+class PlanReady(Message, tag="plan_ready"):
+    plan_id: str
+    plan: Plan
+    validation: ValidationReport
+    status: str
+
+
+class NoPlan(Message, tag="no_plan"):
+    """An expected outcome, not an error: no plan exists, or the search hit its limit."""
+
+    kind: Literal["unsolvable", "limit_reached"]
+    reason: str
+    unreachable: tuple[Fact, ...] = ()
+
+
+class Achieve(Message, tag="achieve"):
+    """Plan, validate, rehearse, execute and monitor until the goal is observed; replies at once."""
+
+    goal: Goal
+    request: str = ""
+    """The user's words, when the goal came from language."""
+    execute: bool = True
+    """False: plan and rehearse only."""
+    step_delay_s: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
+    """A pause between executed steps (to watch, or to disturb the world); the monitor observes after it."""
+
+
+class AchieveAccepted(Message, tag="achieve_accepted"):
+    goal_id: str
+
+
+class GetGoal(Message, tag="get_goal"):
+    goal_id: str
+
+
+class GoalReport(Message, tag="goal_report"):
+    """What happened to a goal, read back from the HCG (it survives a sophia restart)."""
+
+    goal_id: str
+    status: str
+    plans: tuple[str, ...] = ()
+    detail: str = ""
+
+
+class ExplainStep(Message, tag="explain_step"):
+    """Why is step `step` of a plan in the plan?"""
+
+    plan_id: str
+    step: Annotated[int, msgspec.Meta(ge=0)]
+
+
+class ExplainOrder(Message, tag="explain_order"):
+    """Why must step `before` come before step `after`?"""
+
+    plan_id: str
+    before: Annotated[int, msgspec.Meta(ge=0)]
+    after: Annotated[int, msgspec.Meta(ge=0)]
+
+
+class ExplanationReply(Message, tag="explanation"):
+    plan: Plan
+    answer: Explanation
+
+
+Stage = Literal[
+    "received", "state", "chain", "planned", "validated", "imagined", "replanning", "executing",
+    "executed", "mismatch", "achieved", "failed", "recorded",
+]
+
+
+class Progress(Message, tag="progress"):
+    """A stage of achieving a goal, published as it happens."""
+
+    goal_id: str
+    stage: Stage
+    message: str
+    plan_id: str = ""
+    step: int | None = None
+    facts: tuple[Fact, ...] = ()
+    failure: str = ""
+
+
+HEALTH = health_endpoint(SERVICE)
+PLAN = Endpoint(SERVICE, "plan", PlanGoal, PlanReady | NoPlan)
+ACHIEVE = Endpoint(SERVICE, "achieve", Achieve, AchieveAccepted)
+GET_GOAL = Endpoint(SERVICE, "get_goal", GetGoal, GoalReport)
+EXPLAIN_STEP = Endpoint(SERVICE, "explain_step", ExplainStep, ExplanationReply)
+EXPLAIN_ORDER = Endpoint(SERVICE, "explain_order", ExplainOrder, ExplanationReply)
+
+PROGRESS = Topic("sophia/progress", Progress)
+
+Request = PlanGoal | Achieve | GetGoal | ExplainStep | ExplainOrder
+
+ENDPOINTS = (HEALTH, PLAN, ACHIEVE, GET_GOAL, EXPLAIN_STEP, EXPLAIN_ORDER)
+TOPICS = (PROGRESS,)

@@ -1,0 +1,205 @@
+"""Plans as they cross the bus: ground steps, causal links, necessary orderings, and explanations.
+
+A ``Plan`` is a sequence of ground ``PlanStep`` s with its **causal links** (``producer --fact-->
+consumer``; ``INIT`` (-1) stands for the initial state, ``GOAL`` (-2) for the goal) and its
+**necessary orderings** (from causal links and threats; ``precedes`` is their transitive reduction,
+the PRECEDES edges of the HCG). Sophia computes them; hermes renders them; apollo shows them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Literal
+
+import msgspec
+
+from logos_shared.facts import Fact
+
+INIT = -1
+GOAL = -2
+
+
+def step_label(i: int) -> str:
+    return "INIT" if i == INIT else "GOAL" if i == GOAL else f"step {i}"
+
+
+class PlanStep(msgspec.Struct, frozen=True):
+    """One ground action of a plan, with its ground preconditions and effects."""
+
+    index: int
+    schema: str
+    args: tuple[str, ...]
+    cost: float = 1.0
+    requires: tuple[Fact, ...] = ()
+    requires_not: tuple[Fact, ...] = ()
+    causes: tuple[Fact, ...] = ()
+    deletes: tuple[Fact, ...] = ()
+
+    @property
+    def signature(self) -> str:
+        """``Schema(arg, ...)``, the form used to exclude a ground action."""
+        return f"{self.schema}({', '.join(self.args)})"
+
+    def __str__(self) -> str:
+        return self.signature
+
+
+class CausalLink(msgspec.Struct, frozen=True):
+    """``producer`` makes ``fact`` true (false when ``negated``) for ``consumer`` to use."""
+
+    producer: int
+    fact: Fact
+    consumer: int
+    negated: bool = False
+
+    @property
+    def literal(self) -> str:
+        return f"not {self.fact}" if self.negated else str(self.fact)
+
+    def __str__(self) -> str:
+        return f"{step_label(self.producer)} --{self.literal}--> {step_label(self.consumer)}"
+
+
+class OrderingReason(msgspec.Struct, frozen=True):
+    """Why one step must precede another.
+
+    ``kind='causal_link'``: the pair is the link's producer and consumer.
+    ``kind='threat'``: step ``threat`` falsifies the fact of ``link``, so it must come before the
+    link's producer or after its consumer.
+    """
+
+    kind: Literal["causal_link", "threat"]
+    link: CausalLink
+    threat: int | None = None
+
+    def __str__(self) -> str:
+        if self.kind == "causal_link":
+            return f"causal link on {self.link.literal} ({self.link})"
+        verb = "makes true" if self.link.negated else "deletes"
+        fact = self.link.fact
+        return f"threat: {step_label(self.threat)} {verb} {fact} needed by link {self.link}"
+
+
+class Ordering(msgspec.Struct, frozen=True):
+    """Step ``before`` must precede step ``after``, for the given reasons."""
+
+    before: int
+    after: int
+    reasons: tuple[OrderingReason, ...] = ()
+
+    def __str__(self) -> str:
+        why = "; ".join(str(r) for r in self.reasons)
+        return f"{step_label(self.before)} < {step_label(self.after)} ({why})"
+
+
+class Plan(msgspec.Struct, frozen=True):
+    """A sequential plan with its causal links and necessary orderings."""
+
+    steps: tuple[PlanStep, ...]
+    causal_links: tuple[CausalLink, ...] = ()
+    orderings: tuple[Ordering, ...] = ()
+    """Every directly forced ordering (one per pair, all reasons)."""
+    precedes: tuple[Ordering, ...] = ()
+    """The transitive reduction of ``orderings`` (the PRECEDES edges)."""
+    cost: float = 0.0
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    @property
+    def signatures(self) -> list[str]:
+        return [s.signature for s in self.steps]
+
+    def ordering_closure(self) -> frozenset[tuple[int, int]]:
+        """All pairs ``(a, b)`` such that step ``a`` must precede step ``b``."""
+        reach = reachability(len(self.steps), [(o.before, o.after) for o in self.orderings])
+        out = set()
+        for a, bits in enumerate(reach):
+            b = 0
+            while bits:
+                if bits & 1:
+                    out.add((a, b))
+                bits >>= 1
+                b += 1
+        return frozenset(out)
+
+    def __str__(self) -> str:
+        return "\n".join(f"{i}: {s.signature}" for i, s in enumerate(self.steps))
+
+
+def reachability(n: int, edges: Iterable[tuple[int, int]]) -> list[int]:
+    """Bitset of steps reachable from each step (edges go forward in sequence order)."""
+    succ: list[list[int]] = [[] for _ in range(n)]
+    for a, b in edges:
+        succ[a].append(b)
+    reach = [0] * n
+    for a in range(n - 1, -1, -1):
+        bits = 0
+        for b in succ[a]:
+            bits |= (1 << b) | reach[b]
+        reach[a] = bits
+    return reach
+
+
+class StepJustification(msgspec.Struct, frozen=True, tag="step_justification"):
+    """Step ``step`` is needed: ``chain`` leads from it through causal links to the goal.
+
+    ``labels[k]`` names the producer of ``chain[k]`` (and ``labels[-1]`` the goal).
+    """
+
+    step: int
+    chain: tuple[CausalLink, ...]
+    labels: tuple[str, ...]
+
+    def __str__(self) -> str:
+        parts = []
+        for k, link in enumerate(self.chain):
+            lead = self.labels[k] if k == 0 else "which"
+            parts.append(f"{lead} produces {link.literal} used by {self.labels[k + 1]}")
+        return ", ".join(parts)
+
+
+class StepNotNeeded(msgspec.Struct, frozen=True, tag="step_not_needed"):
+    """No chain of causal links leads from the step to the goal."""
+
+    step: int
+    label: str
+
+    def __str__(self) -> str:
+        return f"{self.label} contributes nothing the goal depends on"
+
+
+class OrderingExplanation(msgspec.Struct, frozen=True, tag="ordering_explanation"):
+    """``before`` must precede ``after``: ``chain`` is a path of forced orderings between them
+    (one element when the ordering is direct); each carries its reasons."""
+
+    before: int
+    after: int
+    chain: tuple[Ordering, ...]
+    labels: tuple[str, ...]
+
+    @property
+    def direct(self) -> bool:
+        return len(self.chain) == 1
+
+    def __str__(self) -> str:
+        parts = []
+        for k, o in enumerate(self.chain):
+            why = "; ".join(str(r) for r in o.reasons)
+            parts.append(f"{self.labels[k]} must precede {self.labels[k + 1]} because {why}")
+        return "\n".join(parts)
+
+
+class NotOrdered(msgspec.Struct, frozen=True, tag="not_ordered"):
+    """Nothing forces ``before`` to precede ``after``."""
+
+    before: int
+    after: int
+    labels: tuple[str, str]
+
+    def __str__(self) -> str:
+        return f"{self.labels[0]} need not precede {self.labels[1]}"
+
+
+Explanation = StepJustification | StepNotNeeded | OrderingExplanation | NotOrdered
+"""An answer to "why this step?" or "why this order?"."""
