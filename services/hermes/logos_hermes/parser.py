@@ -285,7 +285,11 @@ class Parser:
                 continue
             if self._starts_np(toks, i):
                 mention, i = self._noun_phrase(toks, i)
-                if mention is not None:
+                if mention is not None and mentions and mention.positions and not (
+                        mention.colours or mention.types or mention.names or mention.one or mention.pronoun):
+                    mentions[-1].positions += mention.positions  # "the block on the left"
+                    mentions[-1].tokens += [prep or "", *mention.tokens]
+                elif mention is not None:
                     mention.prep = prep
                     mentions.append(mention)
                 prep = None
@@ -461,7 +465,8 @@ class Parser:
             best[ti] = max(best[ti], float(s))
         return best
 
-    def _read(self, t: GoalTemplate, clause: Clause, grounded: list[Grounded], sim: float) -> Reading:
+    def _read(self, t: GoalTemplate, clause: Clause, grounded: list[Grounded], sim: float,
+              implied: list[EntityInfo] = ()) -> Reading:
         cues = set(clause.cues)
         strong = bool(cues & set(t.strong_cues))
         weak = bool(cues & set(t.cues))
@@ -495,19 +500,28 @@ class Parser:
                 pass
             elif prep in lexicon.SOURCE_PREPS:
                 pass  # where it comes from: understood, not part of the goal
-            elif prep is None and place(g, dest_roles):
+            elif prep is None and any(fills[r.name] for r in obj_roles if r.position == "object") \
+                    and place(g, dest_roles):
                 prep_score = max(prep_score, 0.3)
             elif g.entities and all(e.is_a("Gripper") for e in g.entities) and any(
                     r.type == "Gripper" for r in t.roles) is False:
                 pass  # the agent addressed ("robot, …")
             else:
                 unused.append(g)
+        if implied and "object" in fills and not fills["object"] and prep_score > 0:
+            ev = [GroundingEvidence("(implied)", e.name, "pronoun", 0.85, "the object of the previous request")
+                  for e in implied]
+            fills["object"].append((Grounded(Mention(tokens=["(implied)"], plural=True), list(implied), ev, 0.85), 1.0))
         rank = 0.5 * cue_score + 0.3 * prep_score + 0.4 * max(sim, 0.0)
         reading = Reading(t, rank)
         if unused:
             g = unused[0]
-            what = ", ".join(e.phrase for e in g.entities[:3]) or g.mention.text
-            reading.problem, reading.reason = "mismatch", f"{what} has no role in '{t.summary}'"
+            what = " or ".join(e.phrase for e in g.entities[:3]) or g.mention.text
+            kinds = " or ".join(sorted({e.type for e in g.entities})) or "thing"
+            wanted = " or ".join(sorted({r.type for r in t.roles}))
+            reading.problem = "mismatch"
+            reading.reason = (f"{what} ({kinds}) cannot take part in {self._template_text(t)}, "
+                              f"which needs a {wanted}")
             reading.rank -= 0.5
             return reading
         chosen: dict[str, list[EntityInfo]] = {}
@@ -516,8 +530,11 @@ class Parser:
         for role in t.roles:
             entries = fills[role.name]
             if not entries:
-                if role.default and (strong or not role.default_when_cued):
+                licensed = not role.default_when_cued or bool(cues & set(role.default_cues or t.strong_cues))
+                if role.default and licensed:
                     options = self.world.of_type(role.type)
+                    if len(options) > 1 and role.default_names:
+                        options = [e for e in options if e.name in role.default_names] or options
                     if len(options) == 1:
                         chosen[role.name] = options
                         s = 0.95 if not role.default_when_cued else 0.9
@@ -533,17 +550,25 @@ class Parser:
                 if role.in_fact:
                     reading.problem, reading.words = "missing", role.name
                     reading.reason = f"no {role.name} given"
+                    reading.objects = [e for g, _ in fills.get("object", []) for e in g.entities]
                     reading.candidates = tuple(e.name for e in self.world.of_type(role.type))
                     reading.rank -= 0.1
+                    kinds = tuple(next(r.type for r in t.roles if r.name == a) for a in t.args)
+                    if not self.world.supports(t.predicate, kinds):
+                        reading.problem = "unsupported"
+                        reading.reason = (f"the domain cannot express {self._template_text(t)} between a "
+                                          f"{' and a '.join(kinds)}")
+                        reading.rank -= 0.1
                     return reading
                 continue
             ents: list[EntityInfo] = []
             for g, _ in entries:
                 fitting = [e for e in g.entities if e.is_a(role.type)]
-                if len(fitting) > 1 and not g.mention.many:
+                if len(fitting) > 1 and not g.mention.many and role.in_fact:
                     reading.problem, reading.words = "ambiguous", g.mention.text
                     reading.candidates = tuple(e.name for e in fitting)
                     reading.reason = f"{len(fitting)} entities fit '{g.mention.text}'"
+                    reading.rank -= 0.05
                     return reading
                 ents += [e for e in fitting if e not in ents]
                 evidence += [ev for ev in g.evidence if ev.node in {e.name for e in fitting}
@@ -562,9 +587,10 @@ class Parser:
         for combo in {tuple(self.world.entities[a].type for a in f.args) for f in facts}:
             if not self.world.supports(t.predicate, combo):
                 reading.problem = "unsupported"
-                reading.reason = (f"the domain cannot express '{t.summary}' for a {' and a '.join(combo)}: "
-                                  f"no action uses {t.predicate}({', '.join(combo)})")
+                reading.reason = (f"the domain cannot express {self._template_text(t)} between a "
+                                  f"{' and a '.join(combo)}: no action uses {t.predicate}({', '.join(combo)})")
                 reading.facts = facts
+                reading.rank -= 0.05
                 return reading
         for cue in sorted(cues & set(t.cues + t.strong_cues)):
             evidence.append(GroundingEvidence(cue, f"template:{t.name}", "cue", 1.0 if cue in t.strong_cues else 0.6))
@@ -597,8 +623,9 @@ class Parser:
                     question=f"What does '{g.mention.text}' refer to? " + self._choices(blocks),
                     words=g.mention.text, candidates=blocks))
         sims = self._similarities(clause.text)
-        readings = [self._read(t, clause, grounded, float(sims[i])) for i, t in enumerate(TEMPLATES)]
-        readings.sort(key=lambda r: (r.problem in ("", "ambiguous", "missing", "unsupported"), r.rank), reverse=True)
+        implied = antecedents if all(m.prep for m in clause.mentions) else []
+        readings = [self._read(t, clause, grounded, float(sims[i]), implied) for i, t in enumerate(TEMPLATES)]
+        readings.sort(key=lambda r: r.rank, reverse=True)
         return readings[0], readings
 
     # assembling the reply ----------------------------------------------------------------------
@@ -613,7 +640,7 @@ class Parser:
         for clause in clauses:
             best, readings = self._read_clause(clause, antecedents)
             if previous is not None and not clause.cues and all(m.prep is None for m in clause.mentions) \
-                    and best.problem in ("missing", "mismatch", "ambiguous") and previous.destination:
+                    and previous.destination and any(previous.destination.values()):
                 best = self._ellipsis(previous, clause, antecedents) or best
             if best.problem:
                 raise Outcome(self._problem(best, readings))
@@ -666,6 +693,9 @@ class Parser:
             return None
         return Reading(t, previous.rank, confidence=previous.confidence * score * 0.95, facts=facts,
                        evidence=evidence, objects=objs, destination=previous.destination)
+
+    def _template_text(self, t: GoalTemplate) -> str:
+        return f"{t.predicate}({', '.join('?' + a for a in t.args)}) ({t.summary.format(**{a: a for a in t.args})})"
 
     def _margin(self, best: Reading, readings: list[Reading]) -> float:
         for r in readings[1:]:
@@ -732,15 +762,15 @@ class Parser:
                 words=best.words, candidates=best.candidates, evidence=tuple(best.evidence))
         if best.problem == "missing":
             options: list[str] = []
+            objects = {e.name for e in best.objects}
             for r in readings:
                 if r.problem == "missing" and r.rank >= best.rank - 0.3:
-                    options += [c for c in r.candidates if c not in options]
-            what = "it"
+                    options += [c for c in r.candidates if c not in options and c not in objects]
+            what = " and ".join(e.phrase for e in best.objects) or "it"
             if best.words == "object":
-                question = f"What should I {t.summary.split('{')[0].strip() or 'use'}? " + self._choices(tuple(options))
                 question = "Which object do you mean? " + self._choices(tuple(options))
             else:
-                question = f"Where should I put {what}? " + self._choices(tuple(options))
+                question = t.question.format(objects=what) + " " + self._choices(tuple(options))
             return Clarification(question=question, words=best.words, candidates=tuple(options))
         if best.problem == "unsupported":
             return Declined(reason="unsupported", message=f"That goal is not supported: {best.reason}.")

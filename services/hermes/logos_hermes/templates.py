@@ -27,6 +27,10 @@ class Role:
     """When no words fill it, use the only entity of this type (the gripper, the bin)."""
     default_when_cued: bool = False
     """Use the default only when one of the template's ``strong_cues`` is present (``trash it``)."""
+    default_names: tuple[str, ...] = ()
+    """When several entities fit the default, the one with one of these names (the home pose)."""
+    default_cues: tuple[str, ...] = ()
+    """The cue words that license the default (when empty: the template's ``strong_cues``)."""
     in_fact: bool = True
     """False for roles that are understood but not part of the goal (``let go of the red block``)."""
 
@@ -46,6 +50,8 @@ class GoalTemplate:
     """Words that alone decide it (``trash``, ``gone``) and license a default destination."""
     descriptions: tuple[str, ...] = ()
     summary: str = ""
+    question: str = "Where should I put {objects}?"
+    """What to ask when the destination is missing."""
     """How the goal reads in English, over role names: ``{object} in {container}``."""
     plural_roles: tuple[str, ...] = field(default=("object",))
     """Roles that may name several entities (each gives one fact)."""
@@ -62,7 +68,8 @@ TEMPLATES: tuple[GoalTemplate, ...] = (
         cues=("put", "place", "drop", "move", "throw", "toss", "dump", "load", "insert", "stick", "deposit",
               "transfer", "bring", "carry", "take", "set", "lay", "stash", "store", "pack", "shift", "slide",
               "chuck", "pop", "return", "stow", "drag", "relocate", "deliver", "send", "fill", "park"),
-        strong_cues=("discard", "trash", "bin", "dispose", "gone", "away", "remove", "disappear", "vanish",
+        strong_cues=("discard", "trash", "bin", "dispose", "gone", "away", "remove", "disappear", "vanish", "toss",
+                     "throw", "chuck",
                      "junk", "scrap", "dump", "eliminate", "tidy", "clean", "stash", "stow", "hide"),
         descriptions=(
             "put the block in the bin",
@@ -114,7 +121,7 @@ TEMPLATES: tuple[GoalTemplate, ...] = (
         args=("gripper", "object"),
         prepositions=("off", "from", "outof"),
         cues=("pickup", "pick", "grab", "grasp", "hold", "lift", "take", "seize", "raise", "collect", "fetch",
-              "catch", "clutch", "grip", "hoist", "nab", "snatch", "carry"),
+              "catch", "clutch", "grip", "hoist", "nab", "snatch", "carry", "hand", "give", "get"),
         strong_cues=("pickup", "grab", "grasp", "hold", "lift", "seize", "raise", "grip", "hoist", "clutch",
                      "snatch"),
         descriptions=(
@@ -144,12 +151,14 @@ TEMPLATES: tuple[GoalTemplate, ...] = (
     GoalTemplate(
         name="arm_to",
         predicate="arm_at",
-        roles=(Role("gripper", "Gripper", "any", default=True), Role("place", "Place", "destination")),
+        roles=(Role("gripper", "Gripper", "any", default=True),
+               Role("place", "Place", "destination", default=True, default_when_cued=True, default_names=("home",),
+                    default_cues=("return", "park", "retract", "rest", "reset"))),
         args=("gripper", "place"),
         prepositions=("to", "towards", "toward", "over", "above", "at"),
-        cues=("go", "move", "return", "come", "head", "park", "position", "travel", "reach", "home", "hover",
-              "retract"),
-        strong_cues=("return", "park", "hover", "retract", "go", "head", "travel", "come"),
+        cues=("go", "move", "return", "come", "head", "park", "position", "travel", "reach", "hover",
+              "retract", "reset"),
+        strong_cues=("return", "park", "hover", "retract", "go", "head", "travel", "come", "reset"),
         descriptions=(
             "move the arm back home",
             "go to the home position",
@@ -157,6 +166,7 @@ TEMPLATES: tuple[GoalTemplate, ...] = (
             "move the gripper above the block",
         ),
         summary="{gripper} at {place}",
+        question="Where should the gripper go?",
         plural_roles=(),
     ),
 )

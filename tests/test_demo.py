@@ -1,0 +1,160 @@
+"""The cognitive loop end to end: `logos demo` and its scenarios on a fresh stack started by the demo
+itself (embedded Neo4j, Zenoh router, every service as its own process), as a user runs it."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from logos_apollo.supervisor import Supervisor
+from logos_shared.bus import Bus
+from logos_shared.config import load_config
+from logos_shared.domain import Goal
+from logos_shared.facts import Fact
+from logos_shared.messages import hcg_store as hcg
+from logos_shared.messages import sophia
+from logos_shared.topology import service
+
+from conftest import free_port
+
+RERUN = Path(sys.executable).parent / "rerun"
+
+
+@pytest.fixture(scope="module")
+def user(tmp_path_factory):
+    """Environment of a user with a fresh home; the stack is stopped at the end."""
+    env = dict(os.environ)
+    for key in ("LOGOS_NEO4J_URI", "LOGOS_NEO4J_PASSWORD"):
+        env.pop(key, None)
+    env.update(LOGOS_HOME=str(tmp_path_factory.mktemp("demo-home")),
+               LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m")
+    yield env
+    logos(env, "down")
+
+
+def logos(env, *args, timeout=400) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "logos_apollo.cli", *args], env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def query(env, cypher: str) -> list[list]:
+    result = logos(env, "--json", "query", cypher, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return [[json.loads(v) for v in row] for row in json.loads(result.stdout)["rows"]]
+
+
+def stages(stdout: str) -> list[str]:
+    return re.findall(r"^\s*(received|state|chain|planned|validated|imagined|replanning|executing|executed|"
+                      r"mismatch|achieved|failed|recorded) ", stdout, flags=re.M)
+
+
+@pytest.fixture()
+def stack_config(user, monkeypatch):
+    for key, value in user.items():
+        if key.startswith("LOGOS_"):
+            monkeypatch.setenv(key, value)
+    return load_config()
+
+
+def test_pick_and_place_demo(user):
+    result = logos(user, "demo")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    seen = stages(out)
+    for stage in ("received", "state", "chain", "planned", "validated", "imagined", "executed", "achieved",
+                  "recorded"):
+        assert stage in seen, (stage, out)
+    assert seen.index("imagined") < seen.index("executed") < seen.index("achieved")
+    chain = out[out.index("backward chain"):out.index(" planned ")]
+    for word in ("in(red_block, target_bin) ← Release", "holding(gripper, red_block) ← Grasp",
+                 "arm_at(gripper, red_block) ← MoveToPreGrasp"):
+        assert word in chain, chain
+    assert "goal achieved: observed in the physics" in out
+    recording = re.search(r"recording written to (\S+\.rrd)", out).group(1)
+    verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
+    assert verify.returncode == 0, verify.stderr
+    assert query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name") == [
+        ["in(red_block, target_bin)"]]
+    done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
+    assert done and {row[0] for row in done} == {"done"}
+
+
+def test_obstacle_is_found_in_rehearsal_and_avoided(user):
+    result = logos(user, "demo", "--scenario", "obstacle")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert re.search(r"rehearsal of MoveToPlace\(.*\) failed: Collision\(with_body='pillar'", out)
+    assert "MoveToPlaceViaWaypoint" in out and "goal achieved" in out
+    failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
+                         "RETURN s.action, s.description")
+    assert any(row[0] == "MoveToPlace" and "pillar" in row[1] for row in failed)
+
+
+def test_surprise_push_is_noticed_and_replanned(user):
+    result = logos(user, "demo", "--scenario", "surprise")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert "surprise: pushed the red block" in out
+    mismatch = out.index(" mismatch ")
+    assert "missing arm_at(gripper, red_block)" in out[mismatch:]
+    assert out.index("replanning", mismatch) < out.index("goal achieved")
+
+
+def test_impossible_goal_reports_no_plan_and_executes_nothing(user):
+    result = logos(user, "demo", "--scenario", "impossible")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert re.search(r"no plan: .*in\(table, target_bin\) is unreachable", out)
+    assert "executing" not in stages(out)
+
+
+def test_talos_down_mid_plan(user):
+    result = logos(user, "demo", "--scenario", "service-down")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert "talos stopped" in out
+    assert re.search(r"failed .*talos", out)
+    assert out.index("talos restarted") < out.rindex("goal achieved")
+    assert query(user, "MATCH (n) WHERE n.status = 'running' RETURN count(n)") == [[0]]
+
+
+def test_plan_query_explain_and_restart(user, stack_config):
+    with Bus(stack_config.bus) as bus:
+        reply = bus.call(sophia.PLAN, sophia.PlanGoal(goal=Goal(facts=(Fact("in", ("blue_block", "target_bin")),))),
+                         timeout=30)
+        assert isinstance(reply, sophia.PlanReady) and reply.status == "validated"
+        plan = reply.plan
+        stored = bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=reply.plan_id))
+        index = {n.uuid: n.properties.get("index") for n in stored.nodes if "PlanStep" in n.labels}
+        precedes = {(index[r.start], index[r.end]) for r in stored.rels if r.type == "PRECEDES"}
+        assert precedes == {(o.before, o.after) for o in plan.precedes}
+
+        none = bus.call(sophia.PLAN, sophia.PlanGoal(goal=Goal(facts=(Fact("in", ("table", "target_bin")),))))
+        assert isinstance(none, sophia.NoPlan) and none.kind == "unsolvable" and "unreachable" in none.reason
+
+    why = logos(user, "why", reply.plan_id, "0")
+    assert why.returncode == 0, why.stderr
+    assert plan.steps[0].signature.split("(")[0] in why.stdout
+    last = len(plan.steps) - 1
+    order = logos(user, "--json", "why", reply.plan_id, "0", "--before", str(last))
+    assert order.returncode == 0, order.stderr
+    assert json.loads(order.stdout)["answers"][0]["type"] in ("ordering_explanation", "not_ordered")
+
+    # a restarted sophia still explains the plan, rebuilt from the HCG
+    sup = Supervisor(stack_config)
+    victim = next(c for c in sup.running_components() if c.name == "sophia")
+    from logos_apollo.supervisor import stop_pid
+
+    stop_pid(victim.pid, victim.marker)
+    with Bus(stack_config.bus) as bus:
+        sup.restart_service(service("sophia"), bus)
+        again = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=reply.plan_id, step=last))
+        assert again.plan.causal_links == plan.causal_links
+        assert again.answer.chain and again.answer.chain[-1].consumer == -2
