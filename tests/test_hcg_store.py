@@ -188,3 +188,104 @@ def test_commit_without_the_validator_writes_nothing(config, bus, loaded, hcg_se
 
         hcg_services["validator"] = ServiceProcess(["-m", "logos_validator.node"], validator.log)
         _wait_present(config, "validator", hcg_services["validator"])
+
+
+def graph_dump(config) -> tuple[list, list]:
+    """Every node and relationship with all properties, sorted: a byte-level view of the graph."""
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        nodes, _, _ = driver.execute_query("MATCH (n) RETURN n.uuid AS u, labels(n) AS l, properties(n) AS p")
+        rels, _, _ = driver.execute_query(
+            "MATCH (a)-[r]->(b) RETURN a.uuid AS a, type(r) AS t, b.uuid AS b, properties(r) AS p")
+    return (sorted(repr((r["u"], sorted(r["l"]), sorted(r["p"].items()))) for r in nodes),
+            sorted(repr((r["a"], r["t"], r["b"], sorted(r["p"].items()))) for r in rels))
+
+
+def test_rejected_changes_leave_the_graph_byte_for_byte(config, bus, loaded):
+    before = graph_dump(config)
+    red = entity_uuid(loaded, "red_block")
+    bad_changes = [
+        GraphChange(upsert_nodes=(NodeRecord(red, ("Entity",), {"name": "red_block", "mass": -1.0}),)),
+        GraphChange(upsert_nodes=(NodeRecord(uid(), ("Entity", "Robot"), {"name": "r2"}),)),
+        GraphChange(delete_nodes=(red,)),
+        GraphChange(upsert_rels=(RelRecord("CAUSES", red, uid()),)),
+        GraphChange(upsert_nodes=(NodeRecord(uid(), ("Process", "PlanStep"), {"name": "s", "action": "Grasp"}),)),
+    ]
+    for change in bad_changes:
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
+        assert isinstance(reply, hcg.Rejected), change
+        assert all(v.message for v in reply.violations)
+    assert graph_dump(config) == before
+
+
+def test_cypher_injection_is_stored_as_text(config, bus, loaded):
+    before = node_count(config)
+    nasty = "x'}) MATCH (n) DETACH DELETE n //"
+    node = NodeRecord(uid(), ("Concept",), {"name": nasty, "description": "\") DETACH DELETE n; //"})
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(node,)))), hcg.Committed)
+    assert node_count(config) == before + 1
+    assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=node.uuid)).node.properties["name"] == nasty
+    with pytest.raises(NotFound):
+        bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity="red_block' OR 1=1 //"))
+
+
+def test_query_is_read_only(config, bus, loaded):
+    before = node_count(config)
+    result = bus.call(hcg.QUERY, hcg.Query(cypher="MATCH (e:Entity) RETURN e.name AS name ORDER BY name"))
+    assert result.columns == ("name",) and '"red_block"' in {r[0] for r in result.rows}
+    with pytest.raises(BadRequest, match="query refused"):
+        bus.call(hcg.QUERY, hcg.Query(cypher="CREATE (:Concept {uuid: 'x', name: 'sneaky'})"))
+    assert node_count(config) == before
+
+
+def test_concurrent_commits_do_not_corrupt_each_other(config, bus, loaded):
+    concepts = [NodeRecord(uid(), ("Concept",), {"name": f"Concurrent{i}"}) for i in range(8)]
+    replies: list = []
+
+    def commit(node):
+        replies.append(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(node,))), timeout=60))
+
+    threads = [threading.Thread(target=commit, args=(n,)) for n in concepts]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(replies) == 8 and all(isinstance(r, hcg.Committed) for r in replies)
+    assert len({r.change_id for r in replies}) == 8
+    for node in concepts:
+        assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=node.uuid)).node.properties == node.properties
+
+
+def test_restart_loses_nothing_and_a_second_store_is_refused(config, bus, loaded, hcg_services):
+    from conftest import ServiceProcess, _wait_present
+
+    kept = NodeRecord(uid(), ("Concept",), {"name": "Kettle", "description": "a kettle for boiling water"})
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(kept,)))), hcg.Committed)
+    second = ServiceProcess(["-m", "logos_hcg_store.node"], config.home_path / "logs" / "hcg-store-second.log")
+    assert second.proc.wait(120) == 1
+    assert "is another hcg-store running?" in second.log.read_text()
+    second.stop()
+
+    before = graph_dump(config)
+    hcg_services["hcg-store"].stop()
+    hcg_services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], hcg_services["hcg-store"].log)
+    _wait_present(config, "hcg-store", hcg_services["hcg-store"])
+    assert graph_dump(config) == before
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="kettle", limit=1)).hits
+    assert hits[0].uuid == kept.uuid
+
+
+def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):
+    from logos_apollo.supervisor import start_neo4j, stop_pid
+
+    red = entity_uuid(loaded, "red_block")
+    stop_pid(neo4j_server.pid, neo4j_server.marker)
+    try:
+        with pytest.raises(Unavailable, match="Neo4j is unreachable"):
+            bus.call(hcg.GET_NODE, hcg.GetNode(uuid=red), timeout=20)
+        change = GraphChange(upsert_nodes=(NodeRecord(uid(), ("Concept",), {"name": "Ghost"}),))
+        with pytest.raises(Unavailable):
+            bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=20)
+    finally:
+        restarted = start_neo4j(config, config.home_path / "logs" / "neo4j.log")
+        neo4j_server.pid = restarted.pid
+    assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=red), timeout=20).node.properties["name"] == "red_block"

@@ -6,10 +6,12 @@ import logging
 import sys
 
 import neo4j
+from pymilvus import MilvusException
 
-from logos_hcg_store.semantic import SemanticIndex, UniversalSentenceEncoder
+from logos_hcg_store.semantic import SemanticIndex
 from logos_hcg_store.service import HcgService
 from logos_hcg_store.store import GraphStore
+from logos_shared.embedding import UniversalSentenceEncoder
 from logos_shared.errors import Unavailable
 from logos_shared.graph import GraphChange, Neighbourhood, ValidationReport
 from logos_shared.messages import hcg_store as msg
@@ -26,7 +28,10 @@ class HcgStoreNode(Node):
     def on_configure(self) -> None:
         logging.getLogger("neo4j.notifications").setLevel(logging.ERROR)
         uri = self.config.neo4j_uri
-        self.driver = neo4j.GraphDatabase.driver(uri, auth=self.config.neo4j_auth(), max_transaction_retry_time=2.0)
+        self.driver = neo4j.GraphDatabase.driver(
+            uri, auth=self.config.neo4j_auth(), max_transaction_retry_time=2.0, connection_timeout=3.0,
+            connection_acquisition_timeout=5.0,
+        )
         try:
             self.driver.verify_connectivity()
         except (neo4j.exceptions.ServiceUnavailable, neo4j.exceptions.AuthError) as exc:
@@ -50,6 +55,20 @@ class HcgStoreNode(Node):
         self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels)))
         self.serve(msg.RESYNC, lambda r: hcg.resync())
         self.serve(msg.COMMIT, lambda r: hcg.commit(r.change, r.reason))
+
+    def serve(self, endpoint, handler):
+        """Every handler reports a store that went away as `Unavailable`, naming it."""
+
+        def guarded(request):
+            try:
+                return handler(request)
+            except (neo4j.exceptions.ServiceUnavailable, neo4j.exceptions.SessionExpired) as exc:
+                raise Unavailable(f"Neo4j is unreachable at {self.config.neo4j_uri}: {exc}",
+                                  store="neo4j") from exc
+            except MilvusException as exc:
+                raise Unavailable(f"Milvus at {self.config.milvus_uri} failed: {exc}", store="milvus") from exc
+
+        return super().serve(endpoint, guarded)
 
     def _validate(self, change: GraphChange, neighbourhood: Neighbourhood) -> ValidationReport:
         try:

@@ -5,9 +5,10 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable
 
-from pymilvus import DataType, MilvusClient
+from pymilvus import DataType, MilvusClient, MilvusException
 
-from logos_shared.embedding import Embedder, UniversalSentenceEncoder, node_text  # noqa: F401  (re-exported)
+from logos_shared.embedding import Embedder, node_text
+from logos_shared.errors import Unavailable
 from logos_shared.graph import NodeRecord
 
 
@@ -20,7 +21,12 @@ class SemanticIndex:
     def __init__(self, uri: str, collection: str, embedder: Embedder) -> None:
         self.embedder = embedder
         self.collection = collection
-        self.client = MilvusClient(uri)
+        try:
+            self.client = MilvusClient(uri)
+        except MilvusException as exc:
+            hint = " (Milvus Lite allows one process per data folder: is another hcg-store running?)" \
+                if "://" not in uri else ""
+            raise Unavailable(f"cannot open Milvus at {uri}: {exc}{hint}", uri=uri) from exc
         if not self.client.has_collection(collection):
             schema = MilvusClient.create_schema(auto_id=False, enable_dynamic_field=False)
             schema.add_field("uuid", DataType.VARCHAR, is_primary=True, max_length=64)

@@ -1,0 +1,186 @@
+"""Parsing requests into goals: grounding, templates, clarification, not-found, decline, conjunction."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from logos_hermes.evaluation import check, load_requests
+from logos_hermes.templates import TEMPLATES
+from logos_shared.facts import Fact
+from logos_shared.messages.hermes import Clarification, Declined, NotFoundInWorld, ParsedGoal
+
+
+F = Fact.parse
+REQUESTS = Path(__file__).resolve().parents[3] / "tests" / "data" / "requests.toml"
+
+
+def goal(parser, text: str) -> ParsedGoal:
+    result = parser.parse(text)
+    assert isinstance(result, ParsedGoal), f"{text!r}: {result}"
+    return result
+
+
+def how(result, words: str) -> dict[str, str]:
+    return {ev.node: ev.how for ev in result.evidence if ev.words == words}
+
+
+@pytest.mark.parametrize("text", [
+    "put the red block in the bin",
+    "trash the red block",
+    "I want the red block gone",
+    "drop the red one into the container",
+    "place the crimson cube into the bin",
+])
+def test_paraphrases_give_the_same_goal(parser, text):
+    result = goal(parser, text)
+    assert result.goal.facts == (F("in(red_block, target_bin)"),)
+    assert result.templates == ("put_in_container",)
+    assert not result.needs_confirmation and 0.6 <= result.confidence <= 1.0
+
+
+def test_evidence_says_how_words_grounded(parser):
+    result = goal(parser, "place the crimson cube into the bin")
+    assert how(result, "crimson") == {"red_block": "colour"}
+    assert how(result, "cube") == {"Block": "synonym"}
+    assert how(result, "bin") == {"Bin": "type"}
+    crimson = next(ev for ev in result.evidence if ev.words == "crimson")
+    assert "red" in crimson.detail and 0 < crimson.score < 1
+    assert any(ev.how == "cue" and ev.node == "template:put_in_container" for ev in result.evidence)
+
+
+def test_names_and_defaults_are_evidence(parser):
+    result = goal(parser, "move the green cube to the target bin")
+    assert how(result, "target") == {"target_bin": "name"}
+    trashed = goal(parser, "trash the red block")
+    assert any(ev.how == "default" and ev.node == "target_bin" for ev in trashed.evidence)
+
+
+def test_alternatives_are_reported(parser):
+    result = goal(parser, "put the red block in the bin")
+    assert result.alternatives[0].template == "put_in_container"
+    assert len(result.alternatives) >= 2
+    assert any(a.rejected_because for a in result.alternatives[1:])
+
+
+def test_templates_are_data_for_every_domain_predicate(domain_model):
+    predicates = {p.name for p in domain_model.predicates}
+    assert {t.predicate for t in TEMPLATES} <= predicates | {"on"}
+    for t in TEMPLATES:
+        assert t.descriptions and set(t.args) <= {r.name for r in t.roles}
+
+
+@pytest.mark.parametrize(("text", "fact"), [
+    ("put the green block on the table", "on(green_block, table)"),
+    ("pick up the green block", "holding(gripper, green_block)"),
+    ("open the gripper", "gripper_empty(gripper)"),
+    ("go home", "arm_at(gripper, home)"),
+    ("move the gripper over the red block", "arm_at(gripper, red_block)"),
+])
+def test_each_template(parser, text, fact):
+    assert goal(parser, text).goal.facts == (F(fact),)
+
+
+def test_a_goal_that_holds_already_is_noted(parser):
+    result = goal(parser, "put the green block on the table")
+    assert any("holds already" in n for n in result.notes)
+
+
+def test_ambiguity_asks_which(parser):
+    result = parser.parse("put the block in the bin")
+    assert isinstance(result, Clarification)
+    assert set(result.candidates) == {"red_block", "blue_block", "green_block"}
+    assert "red block" in result.question and result.words == "the block"
+
+
+def test_a_missing_destination_asks_where(parser):
+    result = parser.parse("move the red block")
+    assert isinstance(result, Clarification)
+    assert result.question.startswith("Where should I put the red block?")
+    assert set(result.candidates) == {"target_bin", "table"}
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("put the purple block in the bin", "the purple block"),
+    ("put the red block in the mug", "the mug"),
+    ("put the widget in the bin", "the widget"),
+])
+def test_what_does_not_exist_is_named(parser, text, words):
+    result = parser.parse(text)
+    assert isinstance(result, NotFoundInWorld)
+    assert [m.words for m in result.missing] == [words]
+    assert words in result.message
+
+
+def test_not_found_says_what_there_is(parser):
+    result = parser.parse("put the purple block in the bin")
+    assert "no block is purple" in result.missing[0].reason
+    assert set(result.missing[0].closest) == {"red_block", "blue_block", "green_block"}
+    mug = parser.parse("put the red block in the mug")
+    assert "Cup" in mug.missing[0].reason
+
+
+@pytest.mark.parametrize(("text", "reason"), [
+    ("tell me a joke", "off_topic"),
+    ("what's the weather", "off_topic"),
+    ("where is the red block?", "question"),
+    ("put the red block on the blue block", "unsupported"),
+    ("put the red block in the bin and on the table", "conflict"),
+])
+def test_declined_with_a_reason(parser, text, reason):
+    result = parser.parse(text)
+    assert isinstance(result, Declined) and result.reason == reason, result
+
+
+def test_stacking_is_unsupported_in_this_domain(parser):
+    result = parser.parse("stack the blue block on top of the green block")
+    assert isinstance(result, Declined) and "on(Block, Block)" in result.message
+
+
+def test_several_goals_make_a_conjunction(parser):
+    result = goal(parser, "put the red block in the bin and the blue one on the table")
+    assert set(result.goal.facts) == {F("in(red_block, target_bin)"), F("on(blue_block, table)")}
+    assert result.templates == ("put_in_container", "put_on_surface")
+    both = goal(parser, "put the red and blue blocks in the bin")
+    assert set(both.goal.facts) == {F("in(red_block, target_bin)"), F("in(blue_block, target_bin)")}
+
+
+def test_a_pronoun_refers_to_the_previous_object(parser):
+    result = goal(parser, "pick up the red block and put it in the bin")
+    assert result.goal.facts == (F("in(red_block, target_bin)"),)
+    assert any("step towards" in n for n in result.notes)
+
+
+def test_low_confidence_needs_confirmation(world, model, records):
+    from logos_hermes.parser import Parser
+
+    strict = Parser(world, model, None, confirm_below=0.99)
+    result = strict.parse("drop the red one into the container")
+    assert isinstance(result, ParsedGoal) and result.needs_confirmation
+    assert result.confidence < 0.99
+
+
+def test_the_request_set(parser):
+    failures = []
+    entries = load_requests(REQUESTS)
+    assert len(entries) >= 40
+    for entry in entries:
+        problem = check(entry, parser.parse(entry["text"]))
+        if problem:
+            failures.append(f"{entry['text']!r}: {problem}")
+    assert not failures, "\n".join(failures)
+
+
+def test_parsing_is_fast(parser):
+    texts = [e["text"] for e in load_requests(REQUESTS)]
+    for t in texts:
+        parser.parse(t)
+    times = []
+    for t in texts:
+        t0 = time.perf_counter()
+        parser.parse(t)
+        times.append(time.perf_counter() - t0)
+    times.sort()
+    assert times[len(times) // 2] < 0.03
