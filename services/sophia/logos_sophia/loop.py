@@ -129,7 +129,9 @@ class GoalRunner:
             model, uuids, _ = self.sync_state()
             self._say(record, "state", "current state read from the HCG", facts=model.facts)
             while len(record.attempts) < MAX_PLANS:
+                started = time.perf_counter()
                 result = solve(model, goal, time_limit=self.time_limit_s, exclude_actions=excluded)
+                plan_s = time.perf_counter() - started
                 if not isinstance(result, PlanFound):
                     reason = getattr(result, "reason", None) or f"search stopped at its {result.which} limit"
                     tried = "; ".join(f"{a.plan_id[:8]}: {a.outcome}" for a in record.attempts)
@@ -139,23 +141,29 @@ class GoalRunner:
                 plan_id = records.new_id()
                 attempt = Attempt(plan_id, plan, "planned")
                 record.attempts.append(attempt)
-                props = attempt.props = self._commit_plan(record, plan_id, plan, model, uuids)
                 self._say(record, "planned", "\n".join(f"{s.index}: {s.signature}" for s in plan.steps),
-                          plan_id=plan_id)
-                self._say(record, "validated", "the plan conforms to the shapes", plan_id=plan_id)
+                          plan_id=plan_id, duration_s=plan_s)
+                started = time.perf_counter()
+                props = attempt.props = self._commit_plan(record, plan_id, plan, model, uuids)
+                self._say(record, "validated", "the plan conforms to the shapes and is in the HCG",
+                          plan_id=plan_id, duration_s=time.perf_counter() - started)
+                started = time.perf_counter()
                 rollout = self.world.simulate([Step(s.schema, s.args, records.step_uuid(plan_id, s.index))
                                                for s in plan.steps], plan_id)
+                imagine_s = time.perf_counter() - started
                 if not rollout.success:
                     idx = rollout.first_failure_index or 0
                     failure = rollout.outcomes[idx].failure
                     why = failure.describe() if failure is not None else "failed"
                     attempt.outcome = f"rehearsal of {plan.steps[idx].signature} failed: {why}"
                     self._record_failure(plan_id, props, plan, idx, why)
-                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, step=idx, failure=why)
+                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, step=idx, failure=why,
+                              duration_s=imagine_s)
                     excluded.append(plan.steps[idx].signature)
                     self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
                     continue
-                self._say(record, "imagined", f"rehearsal succeeded ({len(rollout.outcomes)} steps)", plan_id=plan_id)
+                self._say(record, "imagined", f"rehearsal succeeded ({len(rollout.outcomes)} steps)", plan_id=plan_id,
+                          duration_s=imagine_s)
                 if not execute:
                     attempt.outcome = "rehearsed"
                     record.status = "rehearsed"
@@ -205,8 +213,11 @@ class GoalRunner:
             self.graph.commit(records.status_change(plan_id, props, "running", {step.index: (step_props, "running")}),
                               f"step {step.index} running")
             attempt.running = step.index
+            started = time.perf_counter()
             outcome = self.world.execute(Step(step.schema, step.args, records.step_uuid(plan_id, step.index)))
+            execute_s = time.perf_counter() - started
             observed = frozenset(outcome.observed.facts)
+            started = time.perf_counter()
             self.graph.commit(records.state_move(model.facts, observed, uuids), f"observed after step {step.index}")
             model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
             status = "done" if outcome.success else "failed"
@@ -216,8 +227,8 @@ class GoalRunner:
                               f"step {step.index} {status}")
             attempt.running = None
             self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, step=step.index,
-                      facts=tuple(sorted(observed)),
-                      failure=outcome.failure.describe() if outcome.failure else "")
+                      facts=tuple(sorted(observed)), failure=outcome.failure.describe() if outcome.failure else "",
+                      duration_s=execute_s, commit_s=time.perf_counter() - started)
             expected = apply_step(expected, step)
             if not outcome.success or observed != expected:
                 return False, self._mismatch(record, plan_id, props, plan, step.index, model, uuids, expected,

@@ -106,6 +106,10 @@ class Progress(Message, tag="progress"):
     step: int | None = None
     facts: tuple[Fact, ...] = ()
     failure: str = ""
+    duration_s: float = 0.0
+    """Wall time of this stage's own work (planning, the validated commit, the rehearsal, the step)."""
+    commit_s: float = 0.0
+    """Wall time of the HCG commits this stage made (executed steps: the new current states)."""
 
 
 HEALTH = health_endpoint(SERVICE)

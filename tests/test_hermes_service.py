@@ -1,0 +1,120 @@
+"""hermes across processes: requests in English parsed against the live HCG (hcg-store on the real Neo4j
+and Milvus Lite, the domain loaded with `logos ontology load`), and plans explained in English."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from logos_hermes.evaluation import check, load_requests
+from logos_shared.domain import Goal
+from logos_shared.errors import Unavailable
+from logos_shared.facts import Fact
+from logos_shared.messages import hcg_store as hcg
+from logos_shared.messages import hermes as msg
+from logos_shared.plans import INIT, GOAL
+
+pytestmark = pytest.mark.stack
+
+REQUESTS = Path(__file__).resolve().parent / "data" / "requests.toml"
+
+
+@pytest.fixture(scope="module")
+def loaded(config, hcg_services):
+    result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+@pytest.fixture()
+def hermes(loaded, spawn):
+    return spawn(["-m", "logos_hermes.node"], "hermes", timeout=90)
+
+
+def parse(bus, text: str):
+    return bus.call(msg.PARSE, msg.Parse(utterance=text), timeout=20)
+
+
+def test_the_request_set_over_the_bus(bus, hermes):
+    entries = load_requests(REQUESTS)
+    assert len(entries) >= 40
+    failures = [f"{e['text']!r}: {p}" for e in entries if (p := check(e, parse(bus, e["text"])))]
+    assert not failures, "\n".join(failures)
+
+
+def test_grounding_evidence_and_typed_outcomes(bus, hermes):
+    result = parse(bus, "place the crimson cube into the bin")
+    assert isinstance(result, msg.ParsedGoal)
+    assert result.goal == Goal(facts=(Fact("in", ("red_block", "target_bin")),))
+    assert {(ev.words, ev.how) for ev in result.evidence} >= {("crimson", "colour"), ("cube", "synonym")}
+    ambiguous = parse(bus, "put the block in the bin")
+    assert isinstance(ambiguous, msg.Clarification) and len(ambiguous.candidates) == 3
+    missing = parse(bus, "put the red block in the mug")
+    assert isinstance(missing, msg.NotFoundInWorld) and "Cup" in missing.missing[0].reason
+    off = parse(bus, "tell me a joke")
+    assert isinstance(off, msg.Declined) and off.reason == "off_topic"
+
+
+def test_unknown_words_go_to_semantic_search(bus, hermes):
+    result = parse(bus, "put the widget in the bin")
+    assert isinstance(result, msg.NotFoundInWorld)
+    assert "nearest" in result.missing[0].reason  # hcg-store's SEARCH was asked
+
+
+def test_explanation_names_every_causal_link(bus, hermes):
+    from logos_sophia.planning import PlanFound, explain_step, solve
+
+    model = bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel(), timeout=10).model
+    goal = parse(bus, "put the red block in the bin and the blue one too")
+    assert isinstance(goal, msg.ParsedGoal)
+    found = solve(model, goal.goal, time_limit=30)
+    assert isinstance(found, PlanFound)
+    plan = found.plan
+    text = bus.call(msg.EXPLAIN, msg.Explain(plan=plan), timeout=10)
+    assert isinstance(text, msg.ExplanationText)
+    assert len(text.sentences) == len(plan.causal_links)
+    for link in plan.causal_links:
+        producer = "Initially" if link.producer == INIT else plan.steps[link.producer].signature
+        consumer = "the goal" if link.consumer == GOAL else plan.steps[link.consumer].signature
+        assert any(s.startswith(producer) and consumer in s for s in text.sentences), link
+    release = next(i for i, s in enumerate(plan.steps) if s.schema == "Release")
+    why = bus.call(msg.EXPLAIN, msg.Explain(plan=plan, answer=explain_step(plan, release)), timeout=10)
+    assert why.sentences[-1].endswith("which the goal requires.")
+
+
+def test_hermes_without_hcg_store_replies_unavailable():
+    """Started before any hcg-store answers on this router, hermes still comes up and says why it cannot parse."""
+    import os
+
+    from logos_shared.bus import Bus
+    from logos_shared.config import load_config
+
+    from conftest import free_port
+
+    env = dict(os.environ, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}")
+    saved = os.environ.copy()
+    os.environ.update(env)
+    try:
+        lonely = load_config()
+        from logos_apollo.supervisor import start_router, stop_pid
+
+        comp = start_router(lonely, lonely.home_path / "logs" / "router-lonely.log")
+        try:
+            proc = subprocess.Popen([sys.executable, "-m", "logos_hermes.node"], env=env,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                with Bus(lonely.bus) as b:
+                    assert b.wait_for("hermes", 60)
+                    with pytest.raises(Unavailable, match="hcg-store"):
+                        b.call(msg.PARSE, msg.Parse(utterance="put the red block in the bin"), timeout=20)
+            finally:
+                proc.terminate()
+                proc.wait(20)
+        finally:
+            stop_pid(comp.pid, comp.marker)
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
