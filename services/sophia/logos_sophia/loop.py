@@ -71,28 +71,23 @@ def goal_holds(goal: Goal, facts: frozenset[Fact]) -> bool:
 
 
 def backward_chain(plan: Plan) -> list[str]:
-    """The goal traced back through causal links: each fact, and the step that causes it, deepest last."""
+    """The goal traced back through causal links, depth first: each fact and the step that causes it,
+    down to facts that hold now. A step already expanded is not expanded again."""
     lines: list[str] = []
-    seen: set[int] = set()
-    shown: set[tuple[int, Fact]] = set()
-    frontier = [link for link in plan.causal_links if link.consumer == GOAL]
-    depth = {GOAL: 0}
-    while frontier:
-        link = frontier.pop(0)
-        if (link.producer, link.fact) in shown:
-            continue
-        shown.add((link.producer, link.fact))
-        level = depth[link.consumer] + 1
-        if link.producer == INIT:
-            lines.append(f"{'  ' * level}{link.literal} ← holds now")
-            continue
-        step = plan.steps[link.producer]
-        lines.append(f"{'  ' * level}{link.literal} ← {step.signature}")
-        if link.producer in seen:
-            continue
-        seen.add(link.producer)
-        depth[link.producer] = level
-        frontier.extend(l for l in plan.causal_links if l.consumer == link.producer and l.producer != INIT)
+    expanded: set[int] = set()
+
+    def visit(consumer: int, depth: int) -> None:
+        for link in sorted((l for l in plan.causal_links if l.consumer == consumer), key=lambda l: -l.producer):
+            indent = "  " * depth
+            if link.producer == INIT:
+                lines.append(f"{indent}{link.literal} ← holds now")
+                continue
+            lines.append(f"{indent}{link.literal} ← {plan.steps[link.producer].signature}")
+            if link.producer not in expanded:
+                expanded.add(link.producer)
+                visit(link.producer, depth + 1)
+
+    visit(GOAL, 1)
     return lines
 
 
