@@ -6,7 +6,8 @@
 * ``bus``: PARSE calls through the Zenoh router to a hermes process, against a stack this script starts
   (Neo4j, router, validator, hcg-store, hermes; the domain committed as ``logos ontology load`` does).
 
-Accuracy is the share of requests whose reply matches its expected outcome in tests/data/requests.toml;
+Latency is reported for the first pass (each request new: its clauses are embedded) and for repeats
+(the embedding cache answers). Accuracy is the share of requests whose reply matches its expected outcome in tests/data/requests.toml;
 every failure is listed. Writes bench-results/hermes.json. ``--no-stack`` measures in-process only.
 """
 
@@ -49,8 +50,11 @@ def percentile(values: list[float], q: float) -> float:
 def measure(parse, entries: list[dict], repeats: int) -> dict:
     from logos_hermes.evaluation import check
 
-    for e in entries:  # warm-up: caches, first embeddings
+    first: list[float] = []
+    for e in entries:  # first pass: every request new to the embedding cache (what a user sees)
+        t0 = time.perf_counter()
         parse(e["text"])
+        first.append((time.perf_counter() - t0) * 1000)
     samples: list[float] = []
     failures: dict[str, str] = {}
     outcomes: dict[str, int] = {}
@@ -70,6 +74,10 @@ def measure(parse, entries: list[dict], repeats: int) -> dict:
         "mean_ms": round(statistics.fmean(samples), 3), "max_ms": round(max(samples), 3),
         "accuracy": round(correct / len(entries), 4), "correct": correct,
         "failures": [{"text": t, "problem": p} for t, p in failures.items()],
+        "first_pass": {"p50_ms": round(percentile(first, 0.5), 3), "p99_ms": round(percentile(first, 0.99), 3),
+                       "max_ms": round(max(first), 3),
+                       "note": "each request parsed for the first time (its clauses embedded); the other "
+                               "figures are repeats, served from the embedding cache"},
         "outcomes_per_repeat": {k: v // repeats for k, v in sorted(outcomes.items())},
     }
 
@@ -154,7 +162,7 @@ def main() -> int:
         results["bus"] = over_the_bus(entries, args.repeats, args.keep)
         log(f"bus p50 {results['bus']['p50_ms']} ms, accuracy {results['bus']['accuracy']}")
     headline = results.get("bus", results["in_process"])
-    results["target_met"] = headline["p50_ms"] < TARGET_P50_MS
+    results["target_met"] = headline["first_pass"]["p50_ms"] < TARGET_P50_MS and headline["p50_ms"] < TARGET_P50_MS
     args.output.parent.mkdir(parents=True, exist_ok=True)
     args.output.write_text(json.dumps(results, indent=2) + "\n")
     log(f"wrote {args.output}")
