@@ -335,6 +335,12 @@ class Parser:
                 if lexicon.singular(t) != t and not self.world.type_senses(t) == []:
                     m.plural = m.plural or t not in self.world.entities
             elif self.world.name_entities(t):
+                if m.types or m.one:
+                    allowed = set().union(*(self.world.descendants(s.concept) for _, ss in m.types for s in ss)) \
+                        if m.types else None
+                    named = [self.world.entities[e] for e in self.world.name_entities(t)]
+                    if allowed is not None and not any(e.type in allowed for e in named):
+                        break  # "the gripper home": a second phrase starts
                 m.names.append((t, self.world.name_entities(t)))
             elif t in lexicon.ONE_WORDS:
                 m.one = True

@@ -4,9 +4,11 @@
   the applicable operators (the first layer), a relaxed plan (extracted backwards from the goals
   through first achievers, the cheapest within a layer) whose cost is the heuristic value, and the
   preferred operators (relaxed-plan operators applicable in the state, FF's helpful actions).
-* ``greedy_search``: lazy greedy best-first search with two open lists (all successors and the
-  preferred ones), alternated with a priority boost for the preferred list whenever the best
-  heuristic value improves (as in LAMA). Successors inherit their parent's value and are evaluated
+* ``LandmarkCountHeuristic``: counts fact landmarks (found by back-chaining from the goals) not
+  yet achieved or needed again, path-dependently, with its own preferred operators.
+* ``greedy_search``: lazy greedy best-first search with an open list of all successors and one of
+  preferred successors per heuristic, alternated, with a priority boost for the preferred lists
+  whenever the best value of a heuristic improves (as in LAMA). Successors inherit their parent's value and are evaluated
   only when expanded. States are never reopened; the search is complete on finite tasks (dead
   ends are pruned only when the relaxed goal is unreachable, which is safe).
 * ``shorten``: plan post-processing that cuts state loops and greedily eliminates actions whose
@@ -122,17 +124,136 @@ class SearchOutcome:
         self.initial_h = initial_h
 
 
+class LandmarkCountHeuristic:
+    """Landmark counting (as in LAMA) over fact landmarks found by back-chaining from the goals.
+
+    A fact ``p`` is a landmark of landmark ``L`` when every possible first achiever of ``L``
+    (an operator adding ``L`` whose preconditions are relaxed-reachable without ``L``) requires
+    ``p``; ``p`` is then ordered (greedy-necessarily) before ``L``. Search nodes carry the bitset of
+    *accepted* landmarks (reached with all their predecessors accepted); the value is the number
+    not yet accepted plus the accepted ones needed again (false now, and a goal or ordered before an
+    unaccepted landmark). Preferred operators achieve an unaccepted landmark whose predecessors
+    are all accepted.
+    """
+
+    def __init__(self, task: Task) -> None:
+        n = task.num_ops
+        pre_of: list[list[int]] = [[] for _ in task.facts]
+        for o in range(n):
+            for f in task.pre[o]:
+                pre_of[f].append(o)
+        adders: dict[int, list[int]] = {}
+        for o in range(n):
+            for f in task.add[o]:
+                adders.setdefault(f, []).append(o)
+        facts = sorted(task.goal)
+        index = {f: i for i, f in enumerate(facts)}
+        orders: set[tuple[int, int]] = set()
+        queue = list(facts)
+        while queue:
+            lm = queue.pop(0)
+            if lm in task.init:
+                continue
+            reach = self._reachable_without(task, lm, pre_of)
+            first = [o for o in adders.get(lm, ()) if task.pre[o] <= reach]
+            if not first:
+                continue
+            shared = set(task.pre[first[0]])
+            for o in first[1:]:
+                shared &= task.pre[o]
+            for p in sorted(shared):
+                if p not in index:
+                    index[p] = len(facts)
+                    facts.append(p)
+                    queue.append(p)
+                orders.add((index[p], index[lm]))
+        k = len(facts)
+        self.size = k
+        parents = [0] * k
+        children: list[list[int]] = [[] for _ in range(k)]
+        for x, y in sorted(orders):
+            parents[y] |= 1 << x
+            children[x].append(y)
+        goal_mask = 0
+        for g in task.goal:
+            goal_mask |= 1 << index[g]
+        self.table = [(1 << i, facts[i], parents[i]) for i in range(k)]
+        # the mask of unaccepted landmarks an accepted landmark i is ordered before
+        self.children_mask = [sum(1 << c for c in children[i]) for i in range(k)]
+        self.goal_mask = goal_mask
+        adds_mask = [0] * n
+        for o in range(n):
+            m = 0
+            for f in task.add[o]:
+                i = index.get(f)
+                if i is not None:
+                    m |= 1 << i
+            adds_mask[o] = m
+        self.adds_mask = adds_mask
+
+    @staticmethod
+    def _reachable_without(task: Task, banned: int, pre_of: list[list[int]]) -> set[int]:
+        count = [len(p) for p in task.pre]
+        reached = set(task.init)
+        queue = list(reached)
+        add = task.add
+        for o in range(task.num_ops):
+            if not count[o] and banned not in add[o]:
+                for a in add[o]:
+                    if a not in reached:
+                        reached.add(a)
+                        queue.append(a)
+        while queue:
+            f = queue.pop()
+            for o in pre_of[f]:
+                count[o] -= 1
+                if not count[o] and banned not in add[o]:
+                    for a in add[o]:
+                        if a not in reached:
+                            reached.add(a)
+                            queue.append(a)
+        return reached
+
+    def initial(self, state: frozenset[int]) -> int:
+        return self.accept(state, 0)
+
+    def accept(self, state: frozenset[int], acc: int) -> int:
+        """Landmarks accepted after reaching ``state`` from a node with ``acc`` accepted."""
+        new = acc
+        for bit, fact, parents in self.table:
+            if not acc & bit and fact in state and parents & acc == parents:
+                new |= bit
+        return new
+
+    def evaluate(self, state: frozenset[int], acc: int, applicable) -> tuple[int, list[int]]:
+        h = self.size - acc.bit_count()
+        ready = 0
+        goal_mask = self.goal_mask
+        children = self.children_mask
+        for i, (bit, fact, parents) in enumerate(self.table):
+            if acc & bit:
+                if fact not in state and (goal_mask & bit or children[i] & ~acc):
+                    h += 1
+            elif parents & acc == parents:
+                ready |= bit
+        adds = self.adds_mask
+        return h, [o for o in applicable if adds[o] & ready]
+
+
 def greedy_search(
     task: Task,
     *,
     deadline: float | None = None,
     node_limit: int | None = None,
     boost: int = 1000,
+    landmarks: bool = True,
 ) -> SearchOutcome:
-    """Lazy GBFS with FF heuristic and preferred operators (dual queue with boosting)."""
+    """Lazy GBFS with the FF heuristic (and, with ``landmarks``, landmark counting) and preferred
+    operators: one open list of all successors and one of preferred successors per heuristic,
+    alternated, with a priority boost for the preferred lists whenever a heuristic improves."""
     heur = RelaxedPlanHeuristic(task)
     evaluate = heur.evaluate
-    pre = task.pre
+    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal else None
     add = task.add
     dele = task.dele
     goal = task.goal
@@ -146,8 +267,10 @@ def greedy_search(
     if h0 is None:
         return SearchOutcome("exhausted", [], 1, 0, None)
 
-    reg: list = []
-    prf: list = []
+    # queues: 0 FF all, 1 FF preferred, 2 landmarks all, 3 landmarks preferred
+    nq = 4 if lmh is not None else 2
+    queues: list[list] = [[] for _ in range(nq)]
+    prio = [0] * nq
     push = heapq.heappush
     pop = heapq.heappop
     counter = 0
@@ -156,29 +279,48 @@ def greedy_search(
         # cheaper operators first among equal keys (only matters with non-unit costs)
         return ops if unit else sorted(ops, key=lambda o: (costs[o], o))
 
-    def enqueue(state, h, applicable, preferred):
+    def enqueue(state, acc, hf, hl, applicable, preferred):
         nonlocal counter
+        q0, q1 = queues[0], queues[1]
+        if nq == 2:
+            for o in order(applicable):
+                counter += 1
+                push(q0, (hf, counter, state, o, acc))
+            for o in order(preferred):
+                counter += 1
+                push(q1, (hf, counter, state, o, acc))
+            return
+        q2, q3 = queues[2], queues[3]
         for o in order(applicable):
             counter += 1
-            push(reg, (h, counter, state, o))
+            push(q0, (hf, counter, state, o, acc))
+            push(q2, (hl, counter, state, o, acc))
         for o in order(preferred):
             counter += 1
-            push(prf, (h, counter, state, o))
+            push(q1, (hf, counter, state, o, acc))
+            push(q3, (hl, counter, state, o, acc))
 
-    enqueue(init, h0, app0, pref0)
+    acc0 = 0
+    hl0 = 0
+    if lmh is not None:
+        acc0 = lmh.initial(init)
+        hl0, lpref0 = lmh.evaluate(init, acc0, app0)
+        pref0 = list(dict.fromkeys([*pref0, *lpref0]))
+    enqueue(init, acc0, h0, hl0, app0, pref0)
     generated = len(app0)
-    best_h = h0
-    prio_reg = 0
-    prio_prf = 0
+    best_f = h0
+    best_l = hl0
     expanded = 1
     now = time.perf_counter
-    while reg or prf:
-        if prf and (not reg or prio_prf < prio_reg):
-            _, _, parent, o = pop(prf)
-            prio_prf += 1
-        else:
-            _, _, parent, o = pop(reg)
-            prio_reg += 1
+    while True:
+        qi = -1
+        for i in range(nq):
+            if queues[i] and (qi < 0 or prio[i] < prio[qi]):
+                qi = i
+        if qi < 0:
+            break
+        _, _, parent, o, pacc = pop(queues[qi])
+        prio[qi] += 1
         state = (parent - dele[o]) | add[o]
         if state in parents:
             continue
@@ -193,11 +335,26 @@ def greedy_search(
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
-        if h < best_h:
-            best_h = h
-            prio_prf -= boost
+        progress = False
+        if h < best_f:
+            best_f = h
+            progress = True
+        acc = 0
+        hl = 0
+        if lmh is not None:
+            acc = lmh.accept(state, pacc)
+            hl, lpref = lmh.evaluate(state, acc, applicable)
+            if lpref:
+                preferred = list(dict.fromkeys([*preferred, *lpref]))
+            if hl < best_l:
+                best_l = hl
+                progress = True
+        if progress:
+            prio[1] -= boost
+            if nq == 4:
+                prio[3] -= boost
         generated += len(applicable)
-        enqueue(state, h, applicable, preferred)
+        enqueue(state, acc, h, hl, applicable, preferred)
     return SearchOutcome("exhausted", [], expanded, generated, h0)
 
 
