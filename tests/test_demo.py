@@ -39,6 +39,19 @@ def user(tmp_path_factory):
     logos(env, "down")
 
 
+@pytest.fixture()
+def running(user, stack_config):
+    """The user's stack is up with the pick-and-place domain and a fresh scene (started here if needed)."""
+    if logos(user, "status").returncode != 0:
+        assert logos(user, "up").returncode == 0
+    assert logos(user, "ontology", "load").returncode == 0
+    from logos_shared.messages import talos
+
+    with Bus(stack_config.bus) as bus:
+        bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
+    return user
+
+
 def logos(env, *args, timeout=400) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "logos_apollo.cli", *args], env=env, capture_output=True,
                           text=True, timeout=timeout)
@@ -125,7 +138,8 @@ def test_talos_down_mid_plan(user):
     assert query(user, "MATCH (n) WHERE n.status = 'running' RETURN count(n)") == [[0]]
 
 
-def test_plan_query_explain_and_restart(user, stack_config):
+def test_plan_query_explain_and_restart(running, stack_config):
+    user = running
     with Bus(stack_config.bus) as bus:
         reply = bus.call(sophia.PLAN, sophia.PlanGoal(goal=Goal(facts=(Fact("in", ("blue_block", "target_bin")),))),
                          timeout=30)
@@ -158,3 +172,39 @@ def test_plan_query_explain_and_restart(user, stack_config):
         again = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=reply.plan_id, step=last))
         assert again.plan.causal_links == plan.causal_links
         assert again.answer.chain and again.answer.chain[-1].consumer == -2
+
+
+def test_logos_goal_and_why_as_a_user(running):
+    user = running
+    result = logos(user, "goal", "drop the crimson cube into the container")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert "goal: in(red_block, target_bin)" in out and "goal achieved" in out
+    listing = json.loads(logos(user, "--json", "plans").stdout)["plans"]
+    newest = listing[0]
+    assert newest["properties"]["status"] == "done"
+
+    why = logos(user, "--json", "why", newest["uuid"])
+    assert why.returncode == 0, why.stderr
+    data = json.loads(why.stdout)
+    sentences = " ".join(data["sentences"])
+    plan = data["plan"]
+    for link in plan["causal_links"]:
+        if link["producer"] >= 0:
+            assert plan["steps"][link["producer"]]["schema"] in sentences
+    assert "red block" in sentences or "red_block" in sentences
+
+
+def test_logos_goal_asks_declines_and_says_what_is_missing(running):
+    user = running
+    ambiguous = logos(user, "goal", "put the block in the bin")
+    assert ambiguous.returncode == 1
+    assert all(name in ambiguous.stderr for name in ("red_block", "blue_block", "green_block"))
+    missing = logos(user, "goal", "put the purple block in the bin")
+    assert missing.returncode == 1 and "purple" in missing.stderr
+    joke = logos(user, "goal", "tell me a joke")
+    assert joke.returncode == 1 and "declined" in joke.stderr
+    assert "Traceback" not in ambiguous.stderr + missing.stderr + joke.stderr
+    plan_only = logos(user, "plan", "put the green block in the bin")
+    assert plan_only.returncode == 0, plan_only.stdout + plan_only.stderr
+    assert "rehearsal succeeded" in plan_only.stdout and "executing" not in plan_only.stdout

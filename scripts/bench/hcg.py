@@ -120,6 +120,9 @@ class Content:
         self.variants: list[str] = []
         self.targets: list[tuple[str, str, str]] = []
         """(entity uuid, entity name, place name) of entities a commit may add a state to."""
+        self.domain_targets = [(n.uuid, str(n.properties["name"]), "table") for n in domain.upsert_nodes
+                               if "Entity" in n.labels and n.properties.get("name") != "table"]
+        """The domain's own entities: used only to warm the stack up before the first size."""
 
     def uuid(self) -> str:
         return str(uuid_mod.UUID(int=self.rng.getrandbits(128), version=4))
@@ -231,9 +234,9 @@ class Content:
             previous = step
         return nodes, rels
 
-    def new_state(self, named: bool = True) -> tuple[GraphChange, str, str]:
+    def new_state(self, named: bool = True, warmup: bool = False) -> tuple[GraphChange, str, str]:
         """A one-node change as the executor writes it: a new current State of an existing entity."""
-        entity, name, place = self.rng.choice(self.targets)
+        entity, name, place = self.rng.choice(self.domain_targets if warmup else self.targets)
         predicate = "arm_at" if name.startswith("gripper_") else "on"
         props: dict = {"predicate": predicate, "args": [name, place], "observed_at": "2026-12-31T12:00:00Z"}
         if named:
@@ -587,13 +590,14 @@ def main() -> int:
     parser.add_argument("--heap", default="2g", help="Neo4j heap")
     parser.add_argument("--pagecache", default="1g", help="Neo4j page cache (the launcher's default is 128m)")
     parser.add_argument("--quick", action="store_true", help="1k nodes only, fewer repeats")
+    parser.add_argument("--warmup", type=int, default=300, help="warm-up commits before the first size")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--keep", action="store_true", help="keep the temporary LOGOS_HOME")
     parser.add_argument("--out", default=str(ROOT / "bench-results" / "hcg.json"))
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     if args.quick:
-        sizes, args.commits, args.searches, args.full_repeats, args.hub = [1000], 20, 20, 2, 2
+        sizes, args.commits, args.searches, args.full_repeats, args.hub, args.warmup = [1000], 20, 20, 2, 2, 100
     if sizes != sorted(sizes):
         parser.error("--sizes must be ascending (the graph only grows)")
 
@@ -624,9 +628,16 @@ def main() -> int:
                                           "commit_s": time.perf_counter() - started}
                 log(f"domain committed: {len(domain.upsert_nodes)} nodes in {results['domain_load']['commit_s']:.2f} s")
                 content = Content(domain, args.seed)
+                # Neo4j's JIT, the query caches and both services need a few hundred calls before their
+                # latency settles; warm them on the domain's own entities, before the graph is grown.
+                started = time.perf_counter()
+                for _ in range(args.warmup):
+                    commit(bus, content.new_state(warmup=True)[0])
+                results["warmup"] = {"commits": args.warmup, "seconds": time.perf_counter() - started}
+                log(f"warm-up: {args.warmup} commits on the domain entities in {results['warmup']['seconds']:.1f} s")
                 validator = ShapeValidator()
                 store = GraphStore(driver, db, validator.ontology)
-                from logos_hcg_store.semantic import UniversalSentenceEncoder
+                from logos_shared.embedding import UniversalSentenceEncoder
 
                 embedder = UniversalSentenceEncoder()
                 for size in sizes:

@@ -20,6 +20,10 @@ from logos_shared.node import Node, run_node
 from logos_shared.ontology import load_ontology
 
 
+VALIDATION_TIMEOUT_S = 30.0
+"""A large change (a whole domain) takes the validator longer than an ordinary call."""
+
+
 class HcgStoreNode(Node):
     """Serves typed reads, semantic search and validated commits of the Hybrid Causal Graph."""
 
@@ -72,7 +76,8 @@ class HcgStoreNode(Node):
 
     def _validate(self, change: GraphChange, neighbourhood: Neighbourhood) -> ValidationReport:
         try:
-            reply = self.bus.call(vmsg.VALIDATE_CHANGE, vmsg.ValidateChange(change=change, neighbourhood=neighbourhood))
+            reply = self.bus.call(vmsg.VALIDATE_CHANGE, vmsg.ValidateChange(change=change, neighbourhood=neighbourhood),
+                                  timeout=VALIDATION_TIMEOUT_S)
         except Unavailable as exc:
             raise Unavailable(f"the validator is unavailable, so nothing was written: {exc}") from exc
         return reply.report

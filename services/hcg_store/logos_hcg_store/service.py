@@ -38,7 +38,7 @@ class HcgService:
     def commit(self, change: GraphChange, reason: str = "") -> msg.Committed | msg.Rejected:
         """Validate the change in its neighbourhood; apply it atomically and re-index, or write nothing."""
         with self._commit_lock:
-            neighbourhood = self.store.neighbourhood(change.touched())
+            neighbourhood = self.store.commit_context(change)
             report = self.validate(change, neighbourhood)
             if not report.conforms:
                 return msg.Rejected(violations=report.violations)
@@ -61,13 +61,18 @@ class HcgService:
         except Exception:  # Neo4j is the source of truth; resync repairs the index
             log.exception("Milvus update failed after commit; run resync")
 
-    def resync(self) -> msg.ResyncReply:
-        """Embed every node Milvus lacks (or whose text may have changed) and drop stale embeddings."""
+    def resync(self, batch: int = 5000) -> msg.ResyncReply:
+        """Embed the nodes Milvus lacks and drop embeddings of nodes Neo4j no longer has.
+
+        Commits re-index what they change, so nodes already in the index are left as they are.
+        """
         nodes = self.store.all_nodes()
         live = {n.uuid for n in nodes}
-        stale = self.index.uuids() - live
+        indexed = self.index.uuids()
+        stale = indexed - live
         self.index.delete(stale)
-        embedded = self.index.upsert(nodes)
+        missing = [n for n in nodes if n.uuid not in indexed]
+        embedded = sum(self.index.upsert(missing[i:i + batch]) for i in range(0, len(missing), batch))
         return msg.ResyncReply(embedded=embedded, removed=len(stale), total=len(live))
 
     # reads -----------------------------------------------------------------------------------

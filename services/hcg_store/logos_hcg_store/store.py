@@ -34,6 +34,32 @@ OPTIONAL MATCH (a)-[r]->(b:Node) WHERE b IN nodes
 RETURN nodes, collect(DISTINCT r) AS rels
 """
 
+# What the shapes need around a change: every outgoing relationship of a touched node, the incoming
+# ones that a shape follows backwards (sh:inversePath in ontology/shapes.ttl) for the touched node's
+# class, every incoming one of a deleted node (to catch references left dangling), and the IS_A
+# ancestry of all of them. A concept with thousands of instances stays cheap to touch.
+_COMMIT_CONTEXT = """
+MATCH (n:Node) WHERE n.uuid IN $uuids
+OPTIONAL MATCH (n)-[r1]->(m1:Node)
+WITH n, collect(r1) AS outs, collect(m1) AS outn
+OPTIONAL MATCH (n)<-[r2]-(m2:Node)
+WHERE n.uuid IN $deleted
+   OR (n:State AND type(r2) = 'HAS_STATE')
+   OR (n:StateTemplate AND type(r2) IN ['REQUIRES', 'CAUSES', 'DELETES', 'HAS_STATE'])
+   OR (n:Parameter AND type(r2) = 'HAS_PARAMETER')
+   OR (n:PlanStep AND type(r2) IN ['HAS_STEP', 'PRECEDES'])
+WITH n, outs, outn, collect(r2) AS ins, collect(m2) AS inn
+WITH n, outs + ins AS rs, outn + inn AS ms
+WITH collect(n) AS touched, collect(rs) AS rss, collect(ms) AS mss
+WITH touched, reduce(acc = [], x IN rss | acc + x) AS rels, reduce(acc = [], x IN mss | acc + x) AS ring
+UNWIND touched + ring AS x
+OPTIONAL MATCH p = (x)-[:IS_A*1..]->(:Node)
+WITH touched, ring, rels, collect(p) AS paths
+RETURN touched + ring AS members, rels,
+       reduce(acc = [], q IN paths | acc + nodes(q)) AS path_nodes,
+       reduce(acc = [], q IN paths | acc + relationships(q)) AS path_rels
+"""
+
 _UPSERT_NODES = """
 UNWIND $rows AS row
 MERGE (n:Node {uuid: row.uuid})
@@ -168,6 +194,17 @@ class GraphStore:
         nodes = tuple(node_record(n) for n in records[0]["nodes"])
         rels = tuple(rel_record(r) for r in records[0]["rels"])
         return Neighbourhood(nodes=nodes, rels=rels)
+
+    def commit_context(self, change: GraphChange) -> Neighbourhood:
+        """The committed graph a change is validated in (see `_COMMIT_CONTEXT`)."""
+        records = self._read(_COMMIT_CONTEXT, uuids=list(change.touched()), deleted=list(change.delete_nodes))
+        if not records:
+            return Neighbourhood()
+        record = records[0]
+        nodes = {n.element_id: n for n in [*record["members"], *record["path_nodes"]]}
+        rels = {r.element_id: r for r in [*record["rels"], *record["path_rels"]]}
+        return Neighbourhood(nodes=tuple(node_record(n) for n in nodes.values()),
+                             rels=tuple(rel_record(r) for r in rels.values()))
 
     def node(self, uuid: str) -> NodeRecord | None:
         records = self._read("MATCH (n:Node {uuid: $uuid}) RETURN n", uuid=uuid)

@@ -8,8 +8,8 @@
   yet achieved or needed again, path-dependently, with its own preferred operators.
 * ``greedy_search``: lazy greedy best-first search with an open list of all successors and one of
   preferred successors per heuristic, alternated, with a priority boost for the preferred lists
-  whenever the best value of a heuristic improves (as in LAMA). Successors inherit their parent's value and are evaluated
-  only when expanded. States are never reopened; the search is complete on finite tasks (dead
+  whenever the best value of a heuristic improves (as in LAMA). Successors inherit their parent's
+  values and are evaluated only when expanded. States are never reopened; the search is complete on finite tasks (dead
   ends are pruned only when the relaxed goal is unreachable, which is safe).
 * ``shorten``: plan post-processing that cuts state loops and greedily eliminates actions whose
   removal (with the steps that then become inapplicable) still reaches the goal.
