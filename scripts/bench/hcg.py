@@ -349,7 +349,7 @@ def measure_breakdown(bus: Bus, store: GraphStore, validator: ShapeValidator, em
     for _ in range(n):
         change, _, _ = content.new_state(True)
         t0 = time.perf_counter()
-        hood = store.neighbourhood(change.touched())
+        hood = store.commit_context(change)
         t1 = time.perf_counter()
         reply = bus.call(vmsg.VALIDATE_CHANGE, vmsg.ValidateChange(change=change, neighbourhood=hood), timeout=120)
         t2 = time.perf_counter()
@@ -387,7 +387,7 @@ def measure_hub(bus: Bus, store: GraphStore, content: Content, n: int, budget_s:
             break
         change = content.new_hub_entity(content.cells * 10 + i)
         t0 = time.perf_counter()
-        hood = store.neighbourhood(change.touched())
+        hood = store.commit_context(change)
         t1 = time.perf_counter()
         bus.call(vmsg.VALIDATE_CHANGE, vmsg.ValidateChange(change=change, neighbourhood=hood), timeout=300)
         t2 = time.perf_counter()
