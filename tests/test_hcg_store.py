@@ -289,3 +289,23 @@ def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):
         restarted = start_neo4j(config, config.home_path / "logs" / "neo4j.log")
         neo4j_server.pid = restarted.pid
     assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=red), timeout=20).node.properties["name"] == "red_block"
+
+
+def test_several_validators_can_serve_at_once(config, bus, loaded):
+    import time
+
+    from conftest import ServiceProcess
+
+    second = ServiceProcess(["-m", "logos_validator.node"], config.home_path / "logs" / "validator-second.log")
+    try:
+        deadline = time.monotonic() + 60
+        while len(bus.present("validator")) < 2:
+            assert time.monotonic() < deadline, "the second validator did not appear"
+            time.sleep(0.1)
+        for i in range(4):
+            good = NodeRecord(uid(), ("Concept",), {"name": f"Shared{i}"})
+            assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,)))), hcg.Committed)
+            bad = NodeRecord(uid(), ("Entity", "Robot"), {"name": f"r{i}"})
+            assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(bad,)))), hcg.Rejected)
+    finally:
+        second.stop()

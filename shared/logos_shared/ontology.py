@@ -203,9 +203,9 @@ def rel_statement_iri(rel_type: str, start: str, end: str) -> URIRef:
 STATE_UUID_NAMESPACE = uuid_mod.UUID("5b0f3c1e-2a4d-4e8f-9c6b-7d1a2e3f4b5c")
 
 
-def state_uuid(fact: Fact) -> str:
-    """The uuid of the State node of a ground fact: one node per fact, whoever writes it."""
-    return str(uuid_mod.uuid5(STATE_UUID_NAMESPACE, str(fact)))
+def state_uuid(fact: Fact, scope: str = "") -> str:
+    """The uuid of the State node of a ground fact: one node per fact (and scope), whoever writes it."""
+    return str(uuid_mod.uuid5(STATE_UUID_NAMESPACE, f"{scope}/{fact}" if scope else str(fact)))
 
 
 def domain_uuid(iri: str) -> str:

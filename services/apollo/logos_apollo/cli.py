@@ -155,7 +155,36 @@ def cmd_goal(args, out: Output) -> int:
 
 
 def cmd_plan(args, out: Output) -> int:
+    if args.pddl:
+        return _plan_pddl(args, out)
+    if not args.request:
+        out.error('give a request ("put the red block in the bin") or --pddl DOMAIN PROBLEM')
+        return EXIT_USAGE
     return _achieve(args, out, execute=False)
+
+
+def _plan_pddl(args, out: Output) -> int:
+    from logos_shared.messages import sophia
+
+    domain_path, problem_path = (Path(p) for p in args.pddl)
+    try:
+        request = sophia.PlanPddl(domain=domain_path.read_text(), problem=problem_path.read_text(),
+                                  time_limit_s=args.time_limit)
+    except OSError as exc:
+        out.error(f"cannot read {exc.filename}: {exc.strerror}")
+        return EXIT_USAGE
+    with _bus() as bus:
+        reply = bus.call(sophia.PLAN_PDDL, request, timeout=args.time_limit + 120)
+    out.data(reply)
+    if isinstance(reply, sophia.NoPlan):
+        out.error(f"no plan ({reply.kind}): {reply.reason}")
+        return EXIT_FAILED
+    if args.out:
+        Path(args.out).write_text(reply.ipc)
+    out.say(f"plan {reply.plan_id} ({len(reply.plan.steps)} steps, written to the HCG in scope {reply.scope})")
+    if not args.json:
+        sys.stdout.write(reply.ipc)
+    return EXIT_OK
 
 
 def cmd_why(args, out: Output) -> int:
@@ -266,11 +295,17 @@ def build_parser() -> argparse.ArgumentParser:
     for name, fn, text in (("goal", cmd_goal, "understand a request and achieve it, with live progress"),
                            ("plan", cmd_plan, "understand a request, plan and rehearse it; do not execute")):
         cmd = sub.add_parser(name, help=text)
-        cmd.add_argument("request", help='e.g. "put the red block in the bin"')
+        cmd.add_argument("request", nargs="?" if name == "plan" else None,
+                         help='e.g. "put the red block in the bin"')
         cmd.add_argument("--formal", action="store_true", help="the request is a formal goal: in(red_block, target_bin)")
         cmd.add_argument("-y", "--yes", action="store_true", help="do not ask for confirmation")
         cmd.add_argument("--timeout", type=float, default=120.0, help="seconds without progress before giving up")
         cmd.set_defaults(run=fn)
+        if name == "plan":
+            cmd.add_argument("--pddl", nargs=2, metavar=("DOMAIN", "PROBLEM"),
+                             help="import a PDDL domain and problem into the HCG and plan for it")
+            cmd.add_argument("--out", help="with --pddl: write the plan in IPC format to this file")
+            cmd.add_argument("--time-limit", type=float, default=60.0, help="with --pddl: planner time limit (s)")
     why = sub.add_parser("why", help="explain a plan's steps and orderings by their causal links")
     why.add_argument("plan", help="plan id")
     why.add_argument("step", nargs="?", type=int, help="step index (all steps when omitted)")

@@ -52,7 +52,7 @@ def build_domain_model(nodes: list[NodeRecord], rels: list[RelRecord], name: str
     predicates: dict[str, Predicate] = {}
     for schema in schemas:
         typed = {p.name: p.type for p in schema.parameters}
-        for template in schema.requires + schema.causes + schema.deletes:
+        for template in schema.requires + schema.requires_not + schema.causes + schema.deletes:
             if template.predicate not in predicates:
                 params = tuple(Parameter(f"?x{i}", typed.get(a, "Object")) for i, a in enumerate(template.args))
                 predicates[template.predicate] = Predicate(template.predicate, params)
@@ -91,6 +91,7 @@ def _schema(node: NodeRecord, by_uuid, out, parent_name) -> Schema:
         name=name,
         parameters=tuple(p for _, p in sorted(params, key=lambda ip: ip[0])),
         requires=templates("REQUIRES"),
+        requires_not=templates("REQUIRES_NOT"),
         causes=templates("CAUSES"),
         deletes=templates("DELETES"),
         distinct=tuple(distinct),

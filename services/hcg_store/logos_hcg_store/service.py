@@ -96,19 +96,20 @@ class HcgService:
             raise NotFound(f"no process with uuid {process}", uuid=process)
         return tuple(facts)
 
-    def current_states(self, entity: str) -> tuple[Fact, ...]:
-        facts = self.store.current_states(entity)
+    def current_states(self, entity: str, scope: str = "") -> tuple[Fact, ...]:
+        facts = self.store.current_states(entity, scope)
         if facts is None:
             raise NotFound(f"no entity named {entity!r}", entity=entity)
         return tuple(facts)
 
-    def domain_model(self) -> msg.DomainModelReply:
-        nodes, rels = self.store.domain_subgraph()
+    def domain_model(self, scope: str = "") -> msg.DomainModelReply:
+        nodes, rels = self.store.domain_subgraph(scope)
         uuids = {
             str(n.properties["name"]): n.uuid
             for n in nodes if ("Entity" in n.labels or "ProcessSchema" in n.labels) and "name" in n.properties
         }
-        return msg.DomainModelReply(model=build_domain_model(nodes, rels), revision=self.revision, uuids=uuids)
+        model = build_domain_model(nodes, rels, name=scope or "hcg")
+        return msg.DomainModelReply(model=model, revision=self.revision, uuids=uuids)
 
     def query(self, cypher: str, parameters: dict, limit: int) -> msg.QueryResult:
         columns, rows, truncated = self.store.read_only(cypher, parameters, limit)
@@ -119,8 +120,8 @@ class HcgService:
     def plans(self) -> tuple[NodeRecord, ...]:
         return tuple(self.store.plans())
 
-    def entities(self) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
-        nodes, rels = self.store.entities()
+    def entities(self, scope: str = "") -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
+        nodes, rels = self.store.entities(scope)
         return tuple(nodes), tuple(rels)
 
     def plan(self, plan: str) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:

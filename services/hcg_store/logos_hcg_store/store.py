@@ -45,7 +45,7 @@ WITH n, collect(r1) AS outs, collect(m1) AS outn
 OPTIONAL MATCH (n)<-[r2]-(m2:Node)
 WHERE n.uuid IN $deleted
    OR (n:State AND type(r2) = 'HAS_STATE')
-   OR (n:StateTemplate AND type(r2) IN ['REQUIRES', 'CAUSES', 'DELETES', 'HAS_STATE'])
+   OR (n:StateTemplate AND type(r2) IN ['REQUIRES', 'REQUIRES_NOT', 'CAUSES', 'DELETES', 'HAS_STATE'])
    OR (n:Parameter AND type(r2) = 'HAS_PARAMETER')
    OR (n:PlanStep AND type(r2) IN ['HAS_STEP', 'PRECEDES'])
 WITH n, outs, outn, collect(r2) AS ins, collect(m2) AS inn
@@ -233,15 +233,18 @@ class GraphStore:
             return None
         return sorted(Fact(s["predicate"], tuple(s["args"])) for s in records[0]["states"])
 
-    def current_states(self, entity: str = "") -> list[Fact] | None:
-        """Current states of an entity by name (None if unknown), or of all entities."""
+    def current_states(self, entity: str = "", scope: str = "") -> list[Fact] | None:
+        """Current states of an entity by name (None if unknown), or of all entities, in one scope."""
         if entity:
-            if not self._read("MATCH (e:Entity {name: $name}) RETURN e.uuid", name=entity):
+            found = self._read("MATCH (e:Entity {name: $name}) WHERE coalesce(e.scope, '') = $scope RETURN e.uuid",
+                               name=entity, scope=scope)
+            if not found:
                 return None
         records = self._read(
             "MATCH (e:Entity)-[h:HAS_STATE {current: true}]->(s:State) "
-            "WHERE $name = '' OR e.name = $name RETURN s.predicate AS p, s.args AS a",
-            name=entity,
+            "WHERE ($name = '' OR e.name = $name) AND coalesce(e.scope, '') = $scope "
+            "RETURN s.predicate AS p, s.args AS a",
+            name=entity, scope=scope,
         )
         return sorted({Fact(r["p"], tuple(r["a"])) for r in records})
 
@@ -287,21 +290,26 @@ class GraphStore:
         records = self._read("MATCH (p:Plan) RETURN p ORDER BY p.created_at DESC")
         return [node_record(r["p"]) for r in records]
 
-    def entities(self) -> tuple[list[NodeRecord], list[RelRecord]]:
-        """Every Entity, its IS_A ancestry of Concepts, and those IS_A relationships."""
+    def entities(self, scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Every Entity of a scope, its IS_A ancestry of Concepts, and those IS_A relationships."""
         return self.subgraph(
-            "MATCH (e:Entity) OPTIONAL MATCH (e)-[:IS_A*1..]->(c:Concept) "
+            "MATCH (e:Entity) WHERE coalesce(e.scope, '') = $scope OPTIONAL MATCH (e)-[:IS_A*1..]->(c:Concept) "
             "WITH collect(DISTINCT e) + collect(DISTINCT c) AS nodes "
             "UNWIND nodes AS a OPTIONAL MATCH (a)-[r:IS_A]->(b) WHERE b IN nodes "
-            "RETURN nodes, collect(r) AS rels"
+            "RETURN nodes, collect(r) AS rels",
+            scope=scope,
         )
 
-    def domain_subgraph(self) -> tuple[list[NodeRecord], list[RelRecord]]:
-        """Everything the planner's domain model is made of: concepts, entities, schemas, current states."""
+    def domain_subgraph(self, scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Everything the planner's domain model of a scope is made of: concepts, entities, schemas
+        with their parameters and templates, and the current states."""
         return self.subgraph(
-            "MATCH (x:Node) WHERE x:Concept OR x:Entity OR x:ProcessSchema OR x:Parameter OR x:StateTemplate "
-            "OR (x:State AND EXISTS { (:Entity)-[:HAS_STATE {current: true}]->(x) }) "
+            "MATCH (x:Node) WHERE coalesce(x.scope, '') = $scope AND (x:Concept OR x:Entity OR x:ProcessSchema "
+            "OR x:Parameter OR x:StateTemplate "
+            "OR (x:State AND EXISTS { (:Entity)-[:HAS_STATE {current: true}]->(x) })) "
             "WITH collect(x) AS nodes "
-            "UNWIND nodes AS a OPTIONAL MATCH (a)-[r:IS_A|HAS_PARAMETER|REQUIRES|CAUSES|DELETES|HAS_STATE]->(b) "
-            "WHERE b IN nodes RETURN nodes, collect(r) AS rels"
+            "UNWIND nodes AS a "
+            "OPTIONAL MATCH (a)-[r:IS_A|HAS_PARAMETER|REQUIRES|REQUIRES_NOT|CAUSES|DELETES|HAS_STATE]->(b) "
+            "WHERE b IN nodes RETURN nodes, collect(r) AS rels",
+            scope=scope,
         )

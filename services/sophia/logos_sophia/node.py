@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 
 from logos_shared.domain import DomainModel, Goal
-from logos_shared.errors import InvalidChange, NotFound
+from logos_shared.errors import BadRequest, InvalidChange, NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, ValidationReport
 from logos_shared.messages import hcg_store as hcg
@@ -20,7 +20,17 @@ from logos_shared.plans import Plan, PlanStep
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
 from logos_sophia import records
 from logos_sophia.loop import GoalRecord, GoalRunner
-from logos_sophia.planning import PlanFound, build_plan, explain_order, explain_step, solve
+from logos_sophia import pddl_import
+from logos_sophia.planning import (
+    PddlError,
+    PlanFound,
+    PlanningModelError,
+    build_plan,
+    explain_order,
+    explain_step,
+    pddl,
+    solve,
+)
 from logos_sophia.recording import GoalRecording
 
 log = logging.getLogger("logos.sophia")
@@ -40,7 +50,11 @@ class BusGraph:
         with self._lock:
             self._cached = None
 
-    def domain(self) -> tuple[DomainModel, Mapping[str, str]]:
+    def domain(self, scope: str = "") -> tuple[DomainModel, Mapping[str, str]]:
+        """The domain model of a scope; the agent's own world's is cached until the HCG changes."""
+        if scope:
+            reply = self._bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel(scope=scope), timeout=60)
+            return reply.model, reply.uuids
         with self._lock:
             if self._cached is None:
                 reply = self._bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel())
@@ -48,7 +62,7 @@ class BusGraph:
             return self._cached
 
     def submit(self, change: GraphChange, reason: str) -> hcg.Committed | hcg.Rejected:
-        reply = self._bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=reason), timeout=30)
+        reply = self._bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=reason), timeout=120)
         self.invalidate()
         return reply
 
@@ -95,6 +109,7 @@ class SophiaNode(Node):
         self.plans: dict[str, Plan] = {}
         self.subscribe(hcg.CHANGES, self.graph.invalidate)
         self.serve(msg.PLAN, self.plan)
+        self.serve(msg.PLAN_PDDL, self.plan_pddl)
         self.serve(msg.ACHIEVE, self.achieve)
         self.serve(msg.GET_GOAL, self.get_goal)
         self.serve(msg.EXPLAIN_STEP, self.explain_step)
@@ -102,20 +117,51 @@ class SophiaNode(Node):
 
     # planning ----------------------------------------------------------------------------------
     def plan(self, req: msg.PlanGoal) -> msg.PlanReady | msg.NoPlan:
-        model, uuids = self.graph.domain()
-        result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions)
+        model, uuids = self.graph.domain(req.scope)
+        try:
+            result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions)
+        except PlanningModelError as exc:
+            raise BadRequest(f"the goal does not fit the domain: {exc}") from exc
         if not isinstance(result, PlanFound):
-            if hasattr(result, "reason"):
-                return msg.NoPlan(kind="unsolvable", reason=result.reason, unreachable=result.unreachable)
-            return msg.NoPlan(kind="limit_reached", reason=f"the search reached its {result.which} limit")
+            return self._no_plan(result)
         plan_id = records.new_id()
-        reply = self.graph.submit(records.plan_change(plan_id, result.plan, req.goal, model, uuids), f"plan {plan_id}")
+        change = records.plan_change(plan_id, result.plan, req.goal, model, uuids, scope=req.scope)
+        reply = self.graph.submit(change, f"plan {plan_id}")
         if isinstance(reply, hcg.Rejected):
             return msg.PlanReady(plan_id=plan_id, plan=result.plan, status="rejected",
                                  validation=ValidationReport(conforms=False, violations=reply.violations))
         self.plans[plan_id] = result.plan
         return msg.PlanReady(plan_id=plan_id, plan=result.plan, status="validated",
                              validation=ValidationReport(conforms=True))
+
+    @staticmethod
+    def _no_plan(result) -> msg.NoPlan:
+        if hasattr(result, "reason"):
+            return msg.NoPlan(kind="unsolvable", reason=result.reason, unreachable=result.unreachable)
+        return msg.NoPlan(kind="limit_reached", reason=f"the search reached its {result.which} limit")
+
+    def plan_pddl(self, req: msg.PlanPddl) -> msg.PddlPlan | msg.NoPlan:
+        """Import the problem into the HCG, read its domain model back from the HCG, plan, write the plan."""
+        try:
+            parsed_domain = pddl.parse_domain(req.domain)
+            parsed_problem = pddl.parse_problem(req.problem)
+            model, goal = pddl.to_model(parsed_domain, parsed_problem)
+            scope = pddl_import.scope_of(model, parsed_problem.name)
+            change, _ = pddl_import.import_change(model, goal, scope)
+        except (PddlError, PlanningModelError) as exc:
+            raise BadRequest(f"PDDL: {exc}", kind=type(exc).__name__) from exc
+        reply = self.graph.submit(change, f"import {scope}")
+        if isinstance(reply, hcg.Rejected):
+            text = "; ".join(f"{v.focus_node} {v.path or ''}: {v.message}" for v in reply.violations[:5])
+            raise InvalidChange(f"the HCG rejected the import of {scope}: {text}")
+        answer = self.plan(msg.PlanGoal(goal=goal, time_limit_s=req.time_limit_s, scope=scope))
+        if isinstance(answer, msg.NoPlan):
+            return answer
+        if answer.status != "validated":
+            text = "; ".join(v.message for v in answer.validation.violations[:5])
+            raise InvalidChange(f"the plan for {scope} was rejected: {text}")
+        return msg.PddlPlan(plan_id=answer.plan_id, scope=scope, plan=answer.plan,
+                            ipc=pddl.plan_to_ipc(answer.plan))
 
     def achieve(self, req: msg.Achieve) -> msg.AchieveAccepted:
         record = GoalRecord(records.new_id(), req.goal)

@@ -31,15 +31,25 @@ def step_uuid(plan_id: str, index: int) -> str:
     return str(uuid_mod.uuid5(uuid_mod.UUID(plan_id), f"step-{index}"))
 
 
-def state_records(facts: Iterable[Fact], uuids: Mapping[str, str], current: bool | None) -> tuple[list[NodeRecord], list[RelRecord]]:
-    """State nodes for facts, each with its owner's HAS_STATE (``current`` set unless None)."""
+WORLD = "_world"
+"""The entity that owns facts without arguments (PDDL's ``(handempty)``) in an imported scope."""
+
+
+def state_records(facts: Iterable[Fact], uuids: Mapping[str, str], current: bool | None,
+                  scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
+    """State nodes for facts, each with its owner's HAS_STATE (``current`` set unless None).
+
+    The owner is the entity of the fact's first argument (the `WORLD` entity for a fact without any)."""
     nodes, rels = [], []
     for fact in facts:
-        owner = uuids.get(fact.args[0]) if fact.args else None
+        owner = uuids.get(fact.args[0] if fact.args else WORLD)
         if owner is None:
-            raise ValueError(f"no entity {fact.args[0] if fact.args else '?'} owns the state {fact}")
-        sid = state_uuid(fact)
-        nodes.append(NodeRecord(sid, ("State",), fact_properties(fact)))
+            raise ValueError(f"no entity {fact.args[0] if fact.args else WORLD} owns the state {fact}")
+        sid = state_uuid(fact, scope)
+        props = fact_properties(fact)
+        if scope:
+            props["scope"] = scope
+        nodes.append(NodeRecord(sid, ("State",), props))
         if current is not None:
             rels.append(RelRecord("HAS_STATE", owner, sid, {"current": current}))
     return nodes, rels
@@ -60,11 +70,11 @@ def performer(step: PlanStep, model: DomainModel) -> str:
     for arg in step.args:
         if is_gripper(kinds.get(arg)):
             return arg
-    return step.args[0]
+    return step.args[0] if step.args else WORLD
 
 
 def plan_change(plan_id: str, plan: Plan, goal: Goal, model: DomainModel, uuids: Mapping[str, str],
-                status: str = "validated") -> GraphChange:
+                status: str = "validated", scope: str = "") -> GraphChange:
     """The Plan node, its PlanSteps (INSTANCE_OF, PERFORMED_BY, REQUIRES / CAUSES / DELETES States),
     HAS_STEP, and PRECEDES edges that are exactly the plan's necessary orderings (transitively reduced)."""
     current = set(model.facts)
@@ -86,15 +96,16 @@ def plan_change(plan_id: str, plan: Plan, goal: Goal, model: DomainModel, uuids:
         rels.append(RelRecord("HAS_STEP", plan_id, sid))
         rels.append(RelRecord("INSTANCE_OF", sid, uuids[step.schema]))
         rels.append(RelRecord("PERFORMED_BY", sid, uuids[performer(step, model)]))
-        for kind, group in (("REQUIRES", step.requires), ("CAUSES", step.causes), ("DELETES", step.deletes)):
+        for kind, group in (("REQUIRES", step.requires), ("REQUIRES_NOT", step.requires_not),
+                            ("CAUSES", step.causes), ("DELETES", step.deletes)):
             for fact in group:
-                rels.append(RelRecord(kind, sid, state_uuid(fact)))
+                rels.append(RelRecord(kind, sid, state_uuid(fact, scope)))
                 facts.add(fact)
     for order in plan.precedes:
         rels.append(RelRecord("PRECEDES", step_uuid(plan_id, order.before), step_uuid(plan_id, order.after)))
     # states that hold now already exist with current = true: never overwrite that flag here
-    state_nodes, owner_rels = state_records(sorted(facts - current), uuids, current=False)
-    held_nodes, _ = state_records(sorted(facts & current), uuids, current=None)
+    state_nodes, owner_rels = state_records(sorted(facts - current), uuids, current=False, scope=scope)
+    held_nodes, _ = state_records(sorted(facts & current), uuids, current=None, scope=scope)
     return GraphChange(upsert_nodes=tuple(nodes + state_nodes + held_nodes), upsert_rels=tuple(rels + owner_rels))
 
 

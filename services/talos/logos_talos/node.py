@@ -203,10 +203,6 @@ class TalosNode(Node):
 
 
 def main() -> int:
-    # Importing dm_control logs through absl, which then gives the root logger a bare handler; drop
-    # it, or run_node's logging configuration would not apply.
-    for handler in list(logging.root.handlers):
-        logging.root.removeHandler(handler)
     return run_node(TalosNode)
 
 

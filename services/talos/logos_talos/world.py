@@ -188,7 +188,6 @@ class World:
         info = lay.blocks[body]
         tick = recorder.ticker(lay, "world") if recorder is not None else None
         period = self.scene.physics.control_every
-        dt = period * lay.dt
         gravity = abs(self.scene.physics.gravity[2])
         mu = info.spec.friction[0]
 

@@ -176,7 +176,7 @@ def test_state_needs_a_predicate(validator, domain, find):
 def test_orphan_template(validator, domain, find):
     template = NodeRecord(uid(), ("StateTemplate",), {"predicate": "holding", "args": ["?g", "?b"]})
     report = check(validator, domain, GraphChange(upsert_nodes=(template,)))
-    assert find(report, focus=template.uuid, shape="StateTemplateShape", path="^REQUIRES|^CAUSES|^DELETES")
+    assert find(report, focus=template.uuid, shape="StateTemplateShape", path="^REQUIRES|^REQUIRES_NOT|^CAUSES|^DELETES")
 
 
 def test_template_owned_by_entity(validator, domain, find):

@@ -53,14 +53,21 @@ class Facts(Message, tag="facts"):
     facts: tuple[Fact, ...]
 
 
+Scope = Annotated[str, msgspec.Meta(max_length=200)]
+"""Which body of knowledge: empty for the agent's own world, e.g. ``pddl:blocks/probBLOCKS-4-0``."""
+
+
 class GetCurrentState(Message, tag="get_current_state"):
     """The current states of one entity (by name), or of every entity when `entity` is empty."""
 
     entity: str = ""
+    scope: Scope = ""
 
 
 class GetDomainModel(Message, tag="get_domain_model"):
-    """Schemas, entities and current states in one call, for the planner."""
+    """Schemas, entities and current states of one scope in one call, for the planner."""
+
+    scope: Scope = ""
 
 
 class DomainModelReply(Message, tag="domain_model"):
@@ -73,6 +80,8 @@ class DomainModelReply(Message, tag="domain_model"):
 
 class GetEntities(Message, tag="get_entities"):
     """Every Entity with its properties (geometry, colour, mass …), IS_A links and their Concepts."""
+
+    scope: Scope = ""
 
 
 class GetPlan(Message, tag="get_plan"):

@@ -24,6 +24,24 @@ class PlanGoal(Message, tag="plan_goal"):
     exclude_actions: tuple[str, ...] = ()
     """Ground steps the plan must not use, e.g. ``MoveToPlace(gripper, red_block, red_block, target_bin)``."""
     time_limit_s: Seconds = 10.0
+    scope: Annotated[str, msgspec.Meta(max_length=200)] = ""
+    """The body of knowledge to plan in: empty for the agent's world, or an imported PDDL problem's scope."""
+
+
+class PlanPddl(Message, tag="plan_pddl"):
+    """Import a PDDL domain and problem into the HCG (their own scope) and plan for the problem's goal."""
+
+    domain: Annotated[str, msgspec.Meta(min_length=1, max_length=2_000_000)]
+    problem: Annotated[str, msgspec.Meta(min_length=1, max_length=2_000_000)]
+    time_limit_s: Seconds = 60.0
+
+
+class PddlPlan(Message, tag="pddl_plan"):
+    plan_id: str
+    scope: str
+    plan: Plan
+    ipc: str
+    """The plan in IPC format."""
 
 
 class PlanReady(Message, tag="plan_ready"):
@@ -114,6 +132,7 @@ class Progress(Message, tag="progress"):
 
 HEALTH = health_endpoint(SERVICE)
 PLAN = Endpoint(SERVICE, "plan", PlanGoal, PlanReady | NoPlan)
+PLAN_PDDL = Endpoint(SERVICE, "plan_pddl", PlanPddl, PddlPlan | NoPlan)
 ACHIEVE = Endpoint(SERVICE, "achieve", Achieve, AchieveAccepted)
 GET_GOAL = Endpoint(SERVICE, "get_goal", GetGoal, GoalReport)
 EXPLAIN_STEP = Endpoint(SERVICE, "explain_step", ExplainStep, ExplanationReply)
@@ -121,7 +140,7 @@ EXPLAIN_ORDER = Endpoint(SERVICE, "explain_order", ExplainOrder, ExplanationRepl
 
 PROGRESS = Topic("sophia/progress", Progress)
 
-Request = PlanGoal | Achieve | GetGoal | ExplainStep | ExplainOrder
+Request = PlanGoal | PlanPddl | Achieve | GetGoal | ExplainStep | ExplainOrder
 
-ENDPOINTS = (HEALTH, PLAN, ACHIEVE, GET_GOAL, EXPLAIN_STEP, EXPLAIN_ORDER)
+ENDPOINTS = (HEALTH, PLAN, PLAN_PDDL, ACHIEVE, GET_GOAL, EXPLAIN_STEP, EXPLAIN_ORDER)
 TOPICS = (PROGRESS,)

@@ -1,0 +1,56 @@
+"""PDDL problems as HCG knowledge: the records conform to the shapes and read back as the same model."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from logos_hcg_store.model import build_domain_model
+from logos_shared.graph import NodeRecord
+from logos_sophia import pddl_import
+from logos_sophia.planning import PddlUnsupported, pddl
+from logos_validator.engine import ShapeValidator
+
+SUITE = Path(__file__).resolve().parents[3].parent / "shared" / "benchmarks" / "pddl"
+PROBLEMS = [("blocks", "probBLOCKS-4-0"), ("gripper", "prob01"), ("logistics00", "probLOGISTICS-4-0"),
+            ("depot", "p01"), ("satellite", "p01-pfile1")]
+
+
+def _schema_key(schema):
+    return (schema.parameters, set(schema.requires), set(schema.requires_not), set(schema.causes),
+            set(schema.deletes), set(schema.distinct), set(schema.equal))
+
+
+@pytest.mark.parametrize(("domain", "problem"), PROBLEMS)
+def test_import_conforms_and_round_trips(domain, problem):
+    model, goal = pddl.load(SUITE / domain / "domain.pddl", SUITE / domain / f"{problem}.pddl")
+    scope = pddl_import.scope_of(model, problem)
+    change, uuids = pddl_import.import_change(model, goal, scope)
+    report = ShapeValidator().validate(change)
+    assert report.conforms, report.violations[:3]
+    assert all(n.properties.get("scope") == scope for n in change.upsert_nodes)
+    back = build_domain_model(list(change.upsert_nodes), list(change.upsert_rels), name=model.name)
+    assert sorted(back.facts) == sorted(model.facts)
+    assert {e.name: e.type for e in back.entities}.items() >= {e.name: e.type for e in model.entities}.items()
+    theirs = {s.name: _schema_key(s) for s in model.schemas}
+    assert {s.name: _schema_key(s) for s in back.schemas} == theirs
+    again, _ = pddl_import.import_change(model, goal, scope)
+    assert {n.uuid for n in again.upsert_nodes} == {n.uuid for n in change.upsert_nodes}
+
+
+def test_an_action_without_add_effects_is_refused():
+    domain = """(define (domain d) (:requirements :strips) (:predicates (p ?x) (q ?x))
+      (:action wipe :parameters (?x) :precondition (p ?x) :effect (not (p ?x))))"""
+    problem = "(define (problem p1) (:domain d) (:objects a) (:init (p a)) (:goal (q a)))"
+    model, goal = pddl.loads(domain, problem)
+    with pytest.raises(PddlUnsupported, match="action wipe.*no positive precondition or no add effect"):
+        pddl_import.import_change(model, goal, pddl_import.scope_of(model, "p1"))
+
+
+def test_scoped_states_do_not_collide_with_the_world():
+    model, goal = pddl.load(SUITE / "blocks" / "domain.pddl", SUITE / "blocks" / "probBLOCKS-4-0.pddl")
+    one, _ = pddl_import.import_change(model, goal, "pddl:blocks/a")
+    two, _ = pddl_import.import_change(model, goal, "pddl:blocks/b")
+    states = lambda ch: {n.uuid for n in ch.upsert_nodes if isinstance(n, NodeRecord) and "State" in n.labels}
+    assert states(one) and not states(one) & states(two)
