@@ -161,7 +161,14 @@ def test_plan_query_explain_and_restart(running, stack_config):
     assert order.returncode == 0, order.stderr
     assert json.loads(order.stdout)["answers"][0]["type"] in ("ordering_explanation", "not_ordered")
 
-    # a restarted sophia still explains the plan, rebuilt from the HCG
+    from logos_apollo.client import GoalFollower
+
+    with Bus(stack_config.bus) as bus, GoalFollower(bus) as follower:
+        goal_id = follower.achieve(Goal(facts=(Fact("in", ("green_block", "target_bin")),)), execute=False)
+        stages_seen = [event.stage for event in follower.events(60)]
+    assert "imagined" in stages_seen and "executing" not in stages_seen
+
+    # a restarted sophia still explains the plan, rebuilt from the HCG, and reports the goal
     sup = Supervisor(stack_config)
     victim = next(c for c in sup.running_components() if c.name == "sophia")
     from logos_apollo.supervisor import stop_pid
@@ -172,6 +179,8 @@ def test_plan_query_explain_and_restart(running, stack_config):
         again = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=reply.plan_id, step=last))
         assert again.plan.causal_links == plan.causal_links
         assert again.answer.chain and again.answer.chain[-1].consumer == -2
+        report = bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id=goal_id))
+        assert report.status == "validated" and report.plans
 
 
 def test_logos_goal_and_why_as_a_user(running):
