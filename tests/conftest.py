@@ -113,6 +113,35 @@ def hcg_services(config, router, neo4j_server):
 
 
 @pytest.fixture()
+def lonely(config, monkeypatch):
+    """A second, private Zenoh network (its own router, no services): to start one service alone on it.
+
+    Yields ``start(module, service)`` which launches the service there and returns a Bus on that network.
+    """
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    monkeypatch.setenv("LOGOS_ZENOH_ENDPOINT", endpoint)
+    private = load_config()
+    comp = start_router(private, private.home_path / "logs" / "router-lonely.log")
+    started: list[ServiceProcess] = []
+    buses: list[Bus] = []
+
+    def start(module: str, service: str) -> Bus:
+        proc = ServiceProcess(["-m", module], private.home_path / "logs" / f"{service}-lonely.log")
+        started.append(proc)
+        _wait_present(private, service, proc)
+        bus = Bus(private.bus).open()
+        buses.append(bus)
+        return bus
+
+    yield start
+    for bus in buses:
+        bus.close()
+    for proc in started:
+        proc.stop()
+    stop_pid(comp.pid, comp.marker)
+
+
+@pytest.fixture()
 def spawn(config, router):
     """Start service processes (``spawn(args, service_name)``), waiting until each is present."""
     started: list[ServiceProcess] = []

@@ -15,7 +15,7 @@ from logos_shared.errors import BadRequest, NotFound, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
-from logos_shared.ontology import default_domain_path, domain_uuid, load_domain
+from logos_shared.ontology import default_domain_path, load_domain
 
 
 def uid() -> str:

@@ -85,36 +85,8 @@ def test_explanation_names_every_causal_link(bus, hermes):
     assert why.sentences[-1].endswith("which the goal requires.")
 
 
-def test_hermes_without_hcg_store_replies_unavailable():
-    """Started before any hcg-store answers on this router, hermes still comes up and says why it cannot parse."""
-    import os
-
-    from logos_shared.bus import Bus
-    from logos_shared.config import load_config
-
-    from conftest import free_port
-
-    env = dict(os.environ, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}")
-    saved = os.environ.copy()
-    os.environ.update(env)
-    try:
-        lonely = load_config()
-        from logos_apollo.supervisor import start_router, stop_pid
-
-        comp = start_router(lonely, lonely.home_path / "logs" / "router-lonely.log")
-        try:
-            proc = subprocess.Popen([sys.executable, "-m", "logos_hermes.node"], env=env,
-                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            try:
-                with Bus(lonely.bus) as b:
-                    assert b.wait_for("hermes", 60)
-                    with pytest.raises(Unavailable, match="hcg-store"):
-                        b.call(msg.PARSE, msg.Parse(utterance="put the red block in the bin"), timeout=20)
-            finally:
-                proc.terminate()
-                proc.wait(20)
-        finally:
-            stop_pid(comp.pid, comp.marker)
-    finally:
-        os.environ.clear()
-        os.environ.update(saved)
+def test_hermes_without_hcg_store_replies_unavailable(lonely):
+    """Started where no hcg-store answers, hermes still comes up and says why it cannot parse."""
+    bus = lonely("logos_hermes.node", "hermes")
+    with pytest.raises(Unavailable, match="hcg-store"):
+        bus.call(msg.PARSE, msg.Parse(utterance="put the red block in the bin"), timeout=20)

@@ -198,9 +198,8 @@ def test_reset_returns_to_the_initial_state_and_recordings_are_written(world, co
     assert health.service == "talos" and health.detail["blocks"] == "red_block,blue_block,green_block"
 
 
-def test_scene_from_hcg_needs_hcg_store(world):
-    if world.alive(hcg.SERVICE):
-        pytest.skip("hcg-store is running in this session (test_scene_from_the_graph covers it)")
+def test_scene_from_hcg_needs_hcg_store(lonely):
+    world = lonely("logos_talos.node", "talos")
     before = observe(world)
     with pytest.raises(Unavailable, match="hcg-store"):
         world.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=CALL)
