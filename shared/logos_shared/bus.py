@@ -189,8 +189,10 @@ class Bus:
         try:
             self._session = zenoh.open(zenoh_config(self.config, self.mode))
         except zenoh.ZError as exc:
+            reason = str(exc).split(" at /")[0]  # drop the library's source location
+            hint = "" if self.mode == "router" else " (is LOGOS running? 'logos up' starts it)"
             raise Unavailable(
-                f"cannot open a Zenoh {self.mode} session on {self.config.router_endpoint}: {exc}",
+                f"cannot open a Zenoh {self.mode} session on {self.config.router_endpoint}: {reason}{hint}",
                 endpoint=self.config.router_endpoint,
             ) from exc
         self._executor = ThreadPoolExecutor(self._workers, thread_name_prefix="logos-handler")

@@ -119,22 +119,14 @@ def cmd_demo(args, out: Output) -> int:
     return EXIT_FAILED
 
 
-def _goal_from(args, bus, out: Output):
-    from logos_apollo.client import parse_goal
-
-    if args.formal:
-        return parse_goal(args.request)
+def _achieve(args, out: Output, execute: bool) -> int:
+    from logos_apollo.client import GoalFollower, parse_goal
+    from logos_apollo.demo import Demo
     from logos_apollo.language import understand
 
-    return understand(bus, args.request, out, assume_yes=args.yes)
-
-
-def _achieve(args, out: Output, execute: bool) -> int:
-    from logos_apollo.client import GoalFollower
-    from logos_apollo.demo import Demo
-
+    formal = parse_goal(args.request) if args.formal else None
     with _bus() as bus:
-        goal = _goal_from(args, bus, out)
+        goal = formal or understand(bus, args.request, out, assume_yes=args.yes)
         if goal is None:
             return EXIT_FAILED
         shower = Demo(load_config(), out)
@@ -338,9 +330,19 @@ def main(argv: list[str] | None = None) -> int:
             raise
         out.error(str(exc))
         return EXIT_UNAVAILABLE if getattr(exc, "code", None) == "unavailable" else EXIT_FAILED
+    except ValueError as exc:  # a malformed argument: a formal goal, a scene file's content
+        if args.debug:
+            raise
+        out.error(str(exc))
+        return EXIT_USAGE
     except KeyboardInterrupt:
         out.error("interrupted")
         return 130
+    except Exception as exc:
+        if args.debug:
+            raise
+        out.error(f"{type(exc).__name__}: {exc} (run with --debug for the traceback)")
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

@@ -15,10 +15,14 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 
-from logos_shared.domain import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
-from logos_shared.facts import Fact
+from typing import TYPE_CHECKING
 
+from logos_sophia.planning._lite import LiteFact
 from logos_sophia.planning.errors import PddlError, PddlSyntaxError, PddlUnsupported
+
+if TYPE_CHECKING:
+    from logos_shared.domain import DomainModel, Goal
+    from logos_shared.facts import Fact
 
 ROOT_TYPE = "object"
 
@@ -221,12 +225,19 @@ def _typed_list(items: Sequence, line: int | None, allow_either: bool = True) ->
     return out
 
 
-def _atom(x: SList, what: str) -> Fact:
+def _atom(x: SList, what: str) -> LiteFact:
+    # parsing builds light facts; ``_to_facts`` turns them into ``Fact`` values unless lite=True
     if not x:
         raise PddlSyntaxError(f"empty {what}", x.line)
     head = _sym(x[0], "a predicate name", x.line)
     args = tuple(str(_sym(a, "a term", x.line)) for a in x[1:])
-    return Fact(str(head), args)
+    return LiteFact(str(head), args)
+
+
+def _to_facts(facts: list) -> list:
+    from logos_shared.facts import Fact
+
+    return [Fact(f[0], f[1]) for f in facts]
 
 
 def _check_construct(head: str, line: int, where: str) -> None:
