@@ -249,3 +249,17 @@ def test_logos_plan_pddl_imports_plans_and_exports(running, tmp_path, stack_conf
     broken.write_text("(define (problem x) (:domain blocks) (:objects a) (:init (clear a)) (:goal (and (on a")
     bad = logos(running, "plan", "--pddl", str(suite / "domain.pddl"), str(broken))
     assert bad.returncode != 0 and "PDDL" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_logos_scene_load(running):
+    scene = Path(__file__).resolve().parents[1] / "deploy" / "scenes" / "two_blocks_and_a_wall.toml"
+    result = logos(running, "--json", "scene", "load", str(scene))
+    assert result.returncode == 0, result.stderr
+    state = json.loads(result.stdout)["state"]
+    assert {"red_block", "blue_block", "wall", "target_bin"} <= set(state["poses"])
+    facts = {f"{f['predicate']}({', '.join(f['args'])})" for f in state["facts"]}
+    assert {"on(red_block, table)", "on(blue_block, table)", "gripper_empty(gripper)"} <= facts
+    broken = Path(running["LOGOS_HOME"]) / "broken.toml"
+    broken.write_text('[[blocks]]\nname = "x"\npose = { position = [0, 0] }\n')
+    bad = logos(running, "scene", "load", str(broken))
+    assert bad.returncode == 2 and "blocks" in bad.stderr

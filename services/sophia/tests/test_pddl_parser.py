@@ -177,3 +177,37 @@ def test_results_do_not_depend_on_string_hashing(tmp_path):
         assert out.returncode == 0, out.stderr
         plans.add(out.stdout)
     assert len(plans) == 1
+
+
+def test_lite_load_grounds_like_the_model_types():
+    from logos_sophia.planning.grounding import ground
+    from logos_sophia.planning.search import greedy_search
+
+    model, goal = loads(DOMAIN, PROBLEM)
+    lmodel, lgoal = loads(DOMAIN, PROBLEM, lite=True)
+    def pairs(facts):
+        return [(f.predicate, f.args) for f in facts]
+
+    assert pairs(lmodel.facts) == pairs(model.facts) and pairs(lgoal.facts_not) == pairs(goal.facts_not)
+    task, ltask = ground(model, goal), ground(lmodel, lgoal)
+    assert [task.signature(o) for o in range(task.num_ops)] == [ltask.signature(o) for o in range(ltask.num_ops)]
+    assert greedy_search(task).plan == greedy_search(ltask).plan
+
+
+def test_cli_writes_a_valid_plan_without_importing_the_bus_types(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "d.pddl").write_text(DOMAIN)
+    (tmp_path / "p.pddl").write_text(PROBLEM)
+    code = (
+        "import sys, runpy\n"
+        "sys.argv = ['x', 'd.pddl', 'p.pddl', '--out', 'plan']\n"
+        "try:\n    runpy.run_module('logos_sophia.planning', run_name='__main__')\n"
+        "except SystemExit as e:\n    assert e.code == 0, e.code\n"
+        "assert 'msgspec' not in sys.modules and 'logos_shared.domain' not in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True)
+    model, goal = loads(DOMAIN, PROBLEM)
+    steps = parse_ipc_plan((tmp_path / "plan").read_text())
+    assert steps and validate([f"{n}({', '.join(a)})" for n, a in steps], model, goal).valid

@@ -7,11 +7,16 @@ Exit status: 0 plan found, 1 unsolvable, 2 limit reached, 3 bad input.
 from __future__ import annotations
 
 import sys
+import time
 
 from logos_sophia.planning.errors import PddlError, PlanningModelError
-from logos_sophia.planning.pddl import load, plan_to_ipc
-from logos_sophia.planning.plan import LimitReached, PlanFound
-from logos_sophia.planning.planner import solve
+from logos_sophia.planning.grounding import GroundingFailure, ground
+from logos_sophia.planning.pddl import load
+from logos_sophia.planning.search import greedy_search, shorten
+
+# The command line grounds and searches directly over light model values (``lite=True``) and
+# writes the operator sequence: the same search as ``solve``, without the plan's causal structure
+# (which only library callers use) and without importing the bus value types at start-up.
 
 
 USAGE = (
@@ -65,33 +70,48 @@ def _parse(argv: list[str]) -> _Args:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parse(sys.argv[1:] if argv is None else argv)
+    t0 = time.perf_counter()
     try:
-        model, goal = load(args.domain, args.problem)
-        result = solve(
-            model, goal, time_limit=args.time_limit, node_limit=args.node_limit, shorten_plan=not args.no_shorten
-        )
+        model, goal = load(args.domain, args.problem, lite=True)
+        t_parse = time.perf_counter()
+        task = ground(model, goal)
     except (PddlError, PlanningModelError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    if isinstance(result, PlanFound):
-        text = plan_to_ipc(result.plan)
-        if args.out:
-            with open(args.out, "w") as fh:
-                fh.write(text)
-        else:
-            sys.stdout.write(text)
-        s = result.stats
+    t1 = time.perf_counter()
+    if isinstance(task, GroundingFailure):
+        print(f"unsolvable: {task.reason}", file=sys.stderr)
+        return 1
+    deadline = None if args.time_limit is None else t0 + args.time_limit
+    if deadline is not None and t1 > deadline:
+        print("limit reached: time", file=sys.stderr)
+        return 2
+    outcome = greedy_search(task, deadline=deadline, node_limit=args.node_limit)
+    if outcome.status == "exhausted":
         print(
-            f"plan found: {len(result.plan)} steps, {s.expanded} expanded, {s.ground_actions} ground actions, "
-            f"grounding {s.grounding_s:.3f}s, search {s.search_s:.3f}s, total {s.total_s:.3f}s",
+            f"unsolvable: search space exhausted ({outcome.expanded} states): no sequence of actions reaches the goal",
             file=sys.stderr,
         )
-        return 0
-    if isinstance(result, LimitReached):
-        print(f"limit reached: {result.which}", file=sys.stderr)
+        return 1
+    if outcome.status in ("time", "nodes"):
+        print(f"limit reached: {outcome.status}", file=sys.stderr)
         return 2
-    print(f"unsolvable: {result.reason}", file=sys.stderr)
-    return 1
+    ops = outcome.plan if args.no_shorten else shorten(task, outcome.plan)
+    t2 = time.perf_counter()
+    lines = ["(" + " ".join((task.names[o], *task.args[o])) + ")" for o in ops]
+    lines.append(f"; cost = {len(ops)} (unit cost)")
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(text)
+    else:
+        sys.stdout.write(text)
+    print(
+        f"plan found: {len(ops)} steps, {outcome.expanded} expanded, {task.num_ops} ground actions, "
+        f"parsing {t_parse - t0:.3f}s, grounding {t1 - t_parse:.3f}s, search {t2 - t1:.3f}s, total {t2 - t0:.3f}s",
+        file=sys.stderr,
+    )
+    return 0
 
 
 if __name__ == "__main__":

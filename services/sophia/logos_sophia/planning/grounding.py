@@ -15,10 +15,13 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable
 
-from logos_shared.domain import DomainModel, Goal, Schema
-from logos_shared.facts import Fact
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing at start-up
 
 from logos_sophia.planning.errors import PlanningModelError
+
+if TYPE_CHECKING:  # the command line grounds light stand-ins (see ``_lite``) and skips these imports
+    from logos_shared.domain import DomainModel, Goal, Schema
+    from logos_shared.facts import Fact
 
 
 # --------------------------------------------------------------------------------------------
@@ -197,6 +200,8 @@ class GroundingFailure:
 def parse_signature(sig: object) -> tuple[str, tuple[str, ...]]:
     """Normalise a ground step signature: ``"Name(a, b)"``, ``(name, args)`` or a step object."""
     if isinstance(sig, str):
+        from logos_shared.facts import Fact
+
         try:
             f = Fact.parse(sig)
         except ValueError as exc:
@@ -415,7 +420,7 @@ class _SchemaGrounder:
 
 
 def _inst(f: Fact, pidx: dict[str, int], args: tuple[str, ...]) -> Fact:
-    return Fact(f.predicate, tuple(args[pidx[a]] if a.startswith("?") else a for a in f.args))
+    return f.__class__(f.predicate, tuple(args[pidx[a]] if a.startswith("?") else a for a in f.args))
 
 
 def ground(

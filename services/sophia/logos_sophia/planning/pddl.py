@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 
-from typing import TYPE_CHECKING
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing at start-up
 
 from logos_sophia.planning._lite import LiteFact
 from logos_sophia.planning.errors import PddlError, PddlSyntaxError, PddlUnsupported
@@ -332,8 +332,8 @@ def _header(tree: SList, kind: str) -> str:
     return str(_sym(head[1], f"the {kind} name", head.line))
 
 
-def parse_domain(text: str) -> PddlDomain:
-    """Parse a PDDL domain definition."""
+def parse_domain(text: str, *, lite: bool = False) -> PddlDomain:
+    """Parse a PDDL domain definition (``lite``: facts as ``LiteFact``, for the command line)."""
     tree = parse_sexpr(text)
     dom = PddlDomain(_header(tree, "domain"))
     for sec in tree[2:]:
@@ -367,6 +367,12 @@ def parse_domain(text: str) -> PddlDomain:
             raise PddlUnsupported("section :constraints", "trajectory constraints are not supported", sec.line)
         else:
             raise PddlSyntaxError(f"unknown domain section {key!r}", key.line)
+    if not lite:
+        for act in dom.actions:
+            act.pre_pos = _to_facts(act.pre_pos)
+            act.pre_neg = _to_facts(act.pre_neg)
+            act.add = _to_facts(act.add)
+            act.delete = _to_facts(act.delete)
     return dom
 
 
@@ -399,8 +405,8 @@ def _action(sec: SList) -> PddlAction:
     return act
 
 
-def parse_problem(text: str) -> PddlProblem:
-    """Parse a PDDL problem definition."""
+def parse_problem(text: str, *, lite: bool = False) -> PddlProblem:
+    """Parse a PDDL problem definition (``lite``: facts as ``LiteFact``, for the command line)."""
     tree = parse_sexpr(text)
     prob = PddlProblem(_header(tree, "problem"), "")
     has_goal = False
@@ -441,6 +447,10 @@ def parse_problem(text: str) -> PddlProblem:
             raise PddlSyntaxError(f"unknown problem section {key!r}", key.line)
     if not has_goal:
         raise PddlSyntaxError("the problem has no :goal", tree.line)
+    if not lite:
+        prob.init = _to_facts(prob.init)
+        prob.goal_pos = _to_facts(prob.goal_pos)
+        prob.goal_neg = _to_facts(prob.goal_neg)
     return prob
 
 
@@ -449,8 +459,18 @@ def parse_problem(text: str) -> PddlProblem:
 # --------------------------------------------------------------------------------------------
 
 
-def to_model(domain: PddlDomain, problem: PddlProblem) -> tuple[DomainModel, Goal]:
-    """Combine a parsed domain and problem into a ``DomainModel`` and ``Goal``."""
+def to_model(domain: PddlDomain, problem: PddlProblem, *, lite: bool = False) -> tuple[DomainModel, Goal]:
+    """Combine a parsed domain and problem into a ``DomainModel`` and ``Goal``.
+
+    With ``lite`` (both parsed with ``lite=True``) the result is built from the light stand-ins of
+    ``_lite``, which only the command line uses.
+    """
+    if lite:
+        from logos_sophia.planning._lite import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
+        from logos_sophia.planning._lite import LiteFact as Fact
+    else:
+        from logos_shared.domain import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
+        from logos_shared.facts import Fact
     if problem.domain and problem.domain != domain.name:
         raise PddlError(f"problem {problem.name!r} is for domain {problem.domain!r}, not {domain.name!r}")
     types: dict[str, str | None] = {ROOT_TYPE: None}
@@ -542,18 +562,20 @@ def to_model(domain: PddlDomain, problem: PddlProblem) -> tuple[DomainModel, Goa
     return model, goal
 
 
-def loads(domain_text: str, problem_text: str) -> tuple[DomainModel, Goal]:
+def loads(domain_text: str, problem_text: str, *, lite: bool = False) -> tuple[DomainModel, Goal]:
     """Parse PDDL domain and problem text into a model and goal."""
-    return to_model(parse_domain(domain_text), parse_problem(problem_text))
+    return to_model(parse_domain(domain_text, lite=lite), parse_problem(problem_text, lite=lite), lite=lite)
 
 
-def load(domain_path: str | os.PathLike, problem_path: str | os.PathLike) -> tuple[DomainModel, Goal]:
-    """Read PDDL domain and problem files into a model and goal."""
+def load(
+    domain_path: str | os.PathLike, problem_path: str | os.PathLike, *, lite: bool = False
+) -> tuple[DomainModel, Goal]:
+    """Read PDDL domain and problem files into a model and goal (``lite``: see ``to_model``)."""
     with open(domain_path) as fh:
         domain_text = fh.read()
     with open(problem_path) as fh:
         problem_text = fh.read()
-    return loads(domain_text, problem_text)
+    return loads(domain_text, problem_text, lite=lite)
 
 
 # --------------------------------------------------------------------------------------------
