@@ -12,7 +12,6 @@ import argparse
 import json
 import os
 import platform
-import socket
 import statistics
 import subprocess
 import sys
@@ -21,13 +20,13 @@ import time
 from pathlib import Path
 
 import zenoh
+from benchlib import RESULTS, free_port, percentile, write_result
 
 from logos_apollo.supervisor import start_router, stop_pid
 from logos_shared.bus import Bus, zenoh_config
 from logos_shared.config import load_config
 from logos_shared.messages.base import Endpoint, Message, Topic
 
-ROOT = Path(__file__).resolve().parents[2]
 RAW_KEY = "bench/raw/echo"
 RAW_TOPIC = "bench/raw/events"
 
@@ -109,11 +108,6 @@ def child(mode: str, kind: str) -> subprocess.Popen:
     return proc
 
 
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
-
-
 def latency(bus: Bus, kind: str, n: int) -> dict:
     server = child("serve", kind)
     try:
@@ -171,7 +165,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--calls", type=int, default=5000)
     parser.add_argument("--events", type=int, default=100_000)
-    parser.add_argument("--out", default=str(ROOT / "bench-results" / "bus.json"))
+    parser.add_argument("--out", default=str(RESULTS / "bus.json"))
     parser.add_argument("--serve", choices=("raw", "typed"), help=argparse.SUPPRESS)
     parser.add_argument("--count", choices=("raw", "typed"), help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -183,10 +177,7 @@ def main() -> int:
         return 0
 
     home = tempfile.mkdtemp(prefix="logos-bench-")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{port}")
+    os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}")
     config = load_config()
     router = start_router(config, Path(home) / "router.log")
     try:
@@ -212,10 +203,7 @@ def main() -> int:
     print(f"{'1 KB events received / s':28}{thr['raw']['received_per_s']:14.0f}{thr['typed']['received_per_s']:14.0f}"
           f"{results['overhead']['throughput_ratio']:9.2f}")
     print(f"{'events received of sent':28}{thr['raw']['received']:>14}{thr['typed']['received']:>14}")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    write_result(args.out, results)
     return 0
 
 

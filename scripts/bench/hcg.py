@@ -27,7 +27,6 @@ import os
 import platform
 import random
 import shutil
-import socket
 import statistics
 import sys
 import tempfile
@@ -36,6 +35,7 @@ import uuid as uuid_mod
 from pathlib import Path
 
 import neo4j
+from benchlib import free_port, summary
 
 from logos_apollo.supervisor import start_neo4j, start_router, start_service, stop_pid
 from logos_hcg_store.store import BASE_LABEL, GraphStore
@@ -77,23 +77,6 @@ MATCH (b:Node {uuid: row.end})
 CREATE (a)-[r:$(row.type)]->(b)
 SET r = row.props
 """
-
-
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
-
-
-def summary(samples_s: list[float]) -> dict:
-    ms = [s * 1e3 for s in samples_s]
-    return {"n": len(ms), "p50_ms": percentile(ms, 0.5), "p99_ms": percentile(ms, 0.99),
-            "mean_ms": statistics.fmean(ms), "min_ms": min(ms), "max_ms": max(ms)}
-
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
 
 
 def log(text: str) -> None:

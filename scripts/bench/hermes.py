@@ -18,7 +18,6 @@ import json
 import os
 import platform
 import shutil
-import socket
 import statistics
 import subprocess
 import sys
@@ -26,25 +25,15 @@ import tempfile
 import time
 from pathlib import Path
 
+from benchlib import free_port, percentile
+
 ROOT = Path(__file__).resolve().parents[2]
 REQUESTS = ROOT / "tests" / "data" / "requests.toml"
 TARGET_P50_MS = 30.0
 
 
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
-
-
 def log(text: str) -> None:
     print(f"[bench-hermes] {text}", file=sys.stderr, flush=True)
-
-
-def percentile(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    k = min(len(ordered) - 1, max(0, round(q * (len(ordered) - 1))))
-    return ordered[k]
 
 
 def measure(parse, entries: list[dict], repeats: int) -> dict:

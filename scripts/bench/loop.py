@@ -12,14 +12,12 @@ Writes bench-results/loop.json.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import socket
-import statistics
 import sys
 import tempfile
 import time
-from pathlib import Path
+
+from benchlib import RESULTS, free_port, percentile, summary, write_result
 
 from logos_apollo.client import GoalFollower, parse_goal
 from logos_apollo.supervisor import Supervisor
@@ -30,25 +28,8 @@ from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import hermes, talos
 from logos_shared.ontology import default_domain_path, load_domain
 
-ROOT = Path(__file__).resolve().parents[2]
 REQUEST = "put the red block in the bin"
 FORMAL = "in(red_block, target_bin)"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def pct(values: list[float], q: float) -> float:
-    ordered = sorted(values)
-    return ordered[min(len(ordered) - 1, int(q * len(ordered)))] if ordered else float("nan")
-
-
-def summary(values: list[float]) -> dict:
-    return {"n": len(values), "p50_ms": pct(values, 0.5) * 1e3, "p99_ms": pct(values, 0.99) * 1e3,
-            "mean_ms": statistics.fmean(values) * 1e3 if values else float("nan")}
 
 
 def one_run(bus: Bus, use_hermes: bool) -> dict[str, float]:
@@ -119,7 +100,7 @@ def in_process(runs: int) -> dict[str, list[float]]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--runs", type=int, default=10)
-    parser.add_argument("--out", default=str(ROOT / "bench-results" / "loop.json"))
+    parser.add_argument("--out", default=str(RESULTS / "loop.json"))
     args = parser.parse_args()
 
     home = tempfile.mkdtemp(prefix="logos-loop-")
@@ -150,7 +131,7 @@ def main() -> int:
         "parse_via": "hermes" if use_hermes else "formal goal (hermes not running)",
         "bus": bus_stats,
         "in_process": base_stats,
-        "plan_and_validate_ratio_p50": pct(bus_pv, 0.5) / pct(baseline["plan_and_validate"], 0.5),
+        "plan_and_validate_ratio_p50": percentile(bus_pv, 0.5) / percentile(baseline["plan_and_validate"], 0.5),
         "target": "request to validated, rehearsed plan under 1000 ms p50",
         "target_met": bus_stats["request_to_rehearsed"]["p50_ms"] < 1000,
     }
@@ -163,10 +144,7 @@ def main() -> int:
     print(f"\nplan + validate, bus / in-process (p50): {results['plan_and_validate_ratio_p50']:.2f}")
     print(f"request → validated, rehearsed plan p50: {bus_stats['request_to_rehearsed']['p50_ms']:.0f} ms "
           f"(target < 1000 ms: {'met' if results['target_met'] else 'missed'})")
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {out}")
+    write_result(args.out, results)
     return 0
 
 
