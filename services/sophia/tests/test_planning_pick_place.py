@@ -5,7 +5,7 @@ from __future__ import annotations
 import msgspec
 import pytest
 
-from logos_shared.domain import DomainModel, Goal
+from logos_shared.domain import Goal
 from logos_shared.facts import Fact
 from logos_sophia.planning import (
     GOAL,
