@@ -33,6 +33,8 @@ def stack_env(tmp_path_factory) -> dict[str, str]:
         "LOGOS_ZENOH_ENDPOINT": f"tcp/127.0.0.1:{free_port()}",
         "LOGOS_NEO4J_PORT": str(free_port()),
         "LOGOS_NEO4J_HEAP": "384m",
+        # a shared 2-core machine can be slow; the suite tests behaviour, not speed
+        "LOGOS_CALL_TIMEOUT": "30",
     }
     saved = {k: os.environ.get(k) for k in env}
     os.environ.update(env)

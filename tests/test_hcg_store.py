@@ -221,7 +221,7 @@ def test_cypher_injection_is_stored_as_text(config, bus, loaded):
     before = node_count(config)
     nasty = "x'}) MATCH (n) DETACH DELETE n //"
     node = NodeRecord(uid(), ("Concept",), {"name": nasty, "description": "\") DETACH DELETE n; //"})
-    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(node,)))), hcg.Committed)
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(node,))), timeout=30), hcg.Committed)
     assert node_count(config) == before + 1
     assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=node.uuid)).node.properties["name"] == nasty
     with pytest.raises(NotFound):
@@ -259,7 +259,7 @@ def test_restart_loses_nothing_and_a_second_store_is_refused(config, bus, loaded
     from conftest import ServiceProcess, _wait_present
 
     kept = NodeRecord(uid(), ("Concept",), {"name": "Kettle", "description": "a kettle for boiling water"})
-    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(kept,)))), hcg.Committed)
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(kept,))), timeout=30), hcg.Committed)
     second = ServiceProcess(["-m", "logos_hcg_store.node"], config.home_path / "logs" / "hcg-store-second.log")
     assert second.proc.wait(120) == 1
     assert "is another hcg-store running?" in second.log.read_text()
@@ -304,8 +304,10 @@ def test_several_validators_can_serve_at_once(config, bus, loaded):
             time.sleep(0.1)
         for i in range(4):
             good = NodeRecord(uid(), ("Concept",), {"name": f"Shared{i}"})
-            assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,)))), hcg.Committed)
+            reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,))), timeout=60)
+            assert isinstance(reply, hcg.Committed)
             bad = NodeRecord(uid(), ("Entity", "Robot"), {"name": f"r{i}"})
-            assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(bad,)))), hcg.Rejected)
+            reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(bad,))), timeout=60)
+            assert isinstance(reply, hcg.Rejected)
     finally:
         second.stop()

@@ -6,6 +6,7 @@ import sys
 
 from logos_shared.messages import validator as msg
 from logos_shared.node import Node, run_node
+from logos_shared.ontology import default_domain_path
 from logos_validator.engine import ShapeValidator
 
 
@@ -16,6 +17,8 @@ class ValidatorNode(Node):
 
     def on_configure(self) -> None:
         shapes = ShapeValidator()
+        # the first validation compiles the shapes' SPARQL queries: do it before announcing presence
+        shapes.validate_domain(default_domain_path())
         self.serve(msg.VALIDATE_CHANGE, lambda r: msg.Validation(report=shapes.validate(r.change, r.neighbourhood)))
         self.serve(msg.VALIDATE_PLAN,
                    lambda r: msg.Validation(report=shapes.validate_plan(r.nodes, r.rels, r.context)))
