@@ -22,7 +22,7 @@ from logos_shared.messages.sophia import Progress
 from logos_shared.plans import GOAL, INIT, Plan, PlanStep
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
 from logos_sophia import records
-from logos_sophia.planning import PlanFound, solve
+from logos_sophia.planning import PlanFound, PlanningModelError, solve
 
 log = logging.getLogger("logos.sophia")
 
@@ -167,6 +167,8 @@ class GoalRunner:
                 if done:
                     return record
             return self._fail(record, f"gave up after {MAX_PLANS} plans")
+        except PlanningModelError as exc:
+            return self._fail(record, f"the goal does not fit the domain: {exc}")
         except LogosError as exc:
             return self._fail(record, str(exc))
 
