@@ -46,3 +46,29 @@ def test_both_configurations_solve_and_shorten_keeps_validity(bench_dir):
             assert task.pre[o] <= state
             state = (state - task.dele[o]) | task.add[o]
         assert task.goal <= state
+
+
+def test_additive_relaxed_plan_values(pick_place):
+    task = ground(pick_place, Goal((F("in(red_block, target_bin)"),)))
+    h, preferred, applicable = RelaxedPlanHeuristic(task, additive=True).evaluate(task.init)
+    assert h == 4
+    assert [task.signature(o) for o in preferred] == ["MoveToPreGrasp(gripper, home, red_block)"]
+    assert len(applicable) == 3
+
+
+def test_second_phase_with_lookahead_finds_valid_plans(bench_dir, monkeypatch):
+    from logos_sophia.planning import search
+
+    monkeypatch.setattr(search, "FIRST_PHASE_EXPANSIONS", 1)
+    model, goal = pddl.load(bench_dir / "depot" / "domain.pddl", bench_dir / "depot" / "p03.pddl")
+    task = ground(model, goal)
+    for landmarks in (True, False):
+        out = greedy_search(task, landmarks=landmarks)
+        assert out.status == "found"
+        assert out.expanded > 1
+        for plan in (out.plan, shorten(task, out.plan)):
+            state = task.init
+            for o in plan:
+                assert task.pre[o] <= state
+                state = (state - task.dele[o]) | task.add[o]
+            assert task.goal <= state

@@ -4,13 +4,16 @@
   the applicable operators (the first layer), a relaxed plan (extracted backwards from the goals
   through first achievers, the cheapest within a layer) whose cost is the heuristic value, and the
   preferred operators (relaxed-plan operators applicable in the state, FF's helpful actions).
+  Optionally (``additive``) the relaxed plan follows the additive heuristic's best supporters.
 * ``LandmarkCountHeuristic``: counts fact landmarks (found by back-chaining from the goals) not
   yet achieved or needed again, path-dependently, with its own preferred operators.
 * ``greedy_search``: lazy greedy best-first search with an open list of all successors and one of
   preferred successors per heuristic, alternated, with a priority boost for the preferred lists
   whenever the best value of a heuristic improves (as in LAMA). Successors inherit their parent's
   values and are evaluated only when expanded. States are never reopened; the search is complete on finite tasks (dead
-  ends are pruned only when the relaxed goal is unreachable, which is safe).
+  ends are pruned only when the relaxed goal is unreachable, which is safe). A first phase with a
+  bounded number of expansions uses the layered FF heuristic; if it does not settle the task, a
+  second, unbounded phase starts over with additive relaxed plans and a relaxed-plan lookahead.
 * ``shorten``: plan post-processing that cuts state loops and greedily eliminates actions whose
   removal (with the steps that then become inapplicable) still reaches the goal.
 """
@@ -24,9 +27,17 @@ from logos_sophia.planning.grounding import Task
 
 
 class RelaxedPlanHeuristic:
-    """FF heuristic with preferred operators over an integer task."""
+    """FF heuristic with preferred operators over an integer task.
 
-    def __init__(self, task: Task) -> None:
+    With ``additive`` the relaxed plan is extracted through the best supporters of the additive
+    heuristic (the achiever minimising its cost plus the summed costs of its preconditions)
+    instead of the first achievers of the layered exploration; this is slower per state but often
+    much better informed where achievers compete (stacking, transport with several vehicles).
+    After each evaluation ``last_supporter`` maps reached facts to their supporter (-1 for facts
+    of the state) and ``last_plan`` holds the relaxed plan's operators.
+    """
+
+    def __init__(self, task: Task, additive: bool = False) -> None:
         n = task.num_ops
         nf = len(task.facts)
         self.pre_count = [len(p) for p in task.pre]
@@ -41,9 +52,14 @@ class RelaxedPlanHeuristic:
         self.goal = task.goal
         self.costs = task.costs
         self.unit = all(c == 1.0 for c in task.costs)
+        self.additive = additive
+        self.last_supporter: dict[int, int] = {}
+        self.last_plan: set[int] = set()
 
     def evaluate(self, state: frozenset[int]):
         """Return ``(h, preferred, applicable)``; ``h`` is None at a (relaxed) dead end."""
+        if self.additive:
+            return self._evaluate_additive(state)
         goal = self.goal
         pre_of = self.pre_of
         add_lists = self.add_lists
@@ -104,11 +120,133 @@ class RelaxedPlanHeuristic:
             if o >= 0 and o not in marked:
                 marked.add(o)
                 stack.extend(pre_lists[o])
+        self.last_supporter = reached
+        self.last_plan = marked
         app = set(applicable)
         preferred = [o for o in marked if o in app]
         if unit:
             return len(marked), preferred, applicable
         return sum(costs[o] for o in marked), preferred, applicable
+
+    def _evaluate_additive(self, state: frozenset[int]):
+        # Dijkstra-like exploration in order of additive cost: facts are settled cheapest first,
+        # an operator is triggered once all its preconditions are settled (its cost is then final)
+        # and offers its add effects at that cost plus its own.
+        goal = self.goal
+        pre_of = self.pre_of
+        add_lists = self.add_lists
+        pre_lists = self.pre_lists
+        costs = self.costs
+        unsat = self.pre_count.copy()
+        cost = dict.fromkeys(state, 0)
+        best = dict.fromkeys(state, -1)
+        settled: set[int] = set()
+        buckets: dict[float, list[int]] = {0: list(state)}
+        remaining = len(goal - state)
+        triggered = list(self.no_pre)
+        applicable = None
+        level = 0
+        while True:
+            bucket = buckets.pop(level, None)
+            if bucket is not None:
+                for f in bucket:
+                    if f in settled or cost[f] != level:
+                        continue
+                    settled.add(f)
+                    if f in goal and best[f] >= 0:
+                        remaining -= 1
+                    for o in pre_of[f]:
+                        c = unsat[o]
+                        if c == 1:
+                            triggered.append(o)
+                        unsat[o] = c - 1
+            if applicable is None:
+                applicable = triggered
+                if remaining == 0:
+                    return 0, (), applicable
+            elif remaining == 0:
+                break
+            for o in triggered:
+                oc = costs[o]
+                for p in pre_lists[o]:
+                    oc += cost[p]
+                for a in add_lists[o]:
+                    old = cost.get(a)
+                    if old is None or oc < old:
+                        cost[a] = oc
+                        best[a] = o
+                        b = buckets.get(oc)
+                        if b is None:
+                            buckets[oc] = [a]
+                        else:
+                            b.append(a)
+            triggered = []
+            if not buckets:
+                return None, (), applicable
+            level = min(buckets)
+        marked: set[int] = set()
+        stack = [g for g in goal if best[g] >= 0]
+        while stack:
+            o = best[stack.pop()]
+            if o >= 0 and o not in marked:
+                marked.add(o)
+                stack.extend(pre_lists[o])
+        self.last_supporter = best
+        self.last_plan = marked
+        app = set(applicable)
+        preferred = [o for o in marked if o in app]
+        if self.unit:
+            return len(marked), preferred, applicable
+        return sum(costs[o] for o in marked), preferred, applicable
+
+
+def _relaxed_plan_in_order(heur: RelaxedPlanHeuristic) -> list[int]:
+    """The last relaxed plan, every operator after the supporters of its preconditions."""
+    supporter = heur.last_supporter
+    pre_lists = heur.pre_lists
+    level: dict[int, int] = {}
+    for o in heur.last_plan:
+        if o in level:
+            continue
+        # iterative depth-first walk down the supporters
+        stack = [o]
+        while stack:
+            x = stack[-1]
+            lv = 0
+            pending = False
+            for p in pre_lists[x]:
+                s = supporter[p]
+                if s < 0:
+                    continue
+                ls = level.get(s)
+                if ls is None:
+                    stack.append(s)
+                    pending = True
+                elif ls >= lv:
+                    lv = ls + 1
+            if not pending:
+                level[x] = lv
+                stack.pop()
+    return sorted(heur.last_plan, key=lambda o: (level[o], o))
+
+
+def _lookahead(task: Task, state: frozenset[int], ops: list[int]) -> tuple[frozenset[int], list[int]]:
+    """Apply relaxed-plan operators, always the earliest applicable one, while one applies."""
+    pre, add, dele = task.pre, task.add, task.dele
+    rest = list(ops)
+    path: list[int] = []
+    cur = state
+    moved = True
+    while moved and rest:
+        moved = False
+        for i, o in enumerate(rest):
+            if pre[o] <= cur:
+                cur = (cur - dele[o]) | add[o]
+                path.append(o)
+                del rest[i]
+                moved = True
+                break
+    return cur, path
 
 
 class SearchOutcome:
@@ -240,6 +378,10 @@ class LandmarkCountHeuristic:
         return h, [o for o in applicable if adds[o] & ready]
 
 
+# expansions of the first configuration before the search starts over with the second
+FIRST_PHASE_EXPANSIONS = 5000
+
+
 def greedy_search(
     task: Task,
     *,
@@ -250,10 +392,41 @@ def greedy_search(
 ) -> SearchOutcome:
     """Lazy GBFS with the FF heuristic (and, with ``landmarks``, landmark counting) and preferred
     operators: one open list of all successors and one of preferred successors per heuristic,
-    alternated, with a priority boost for the preferred lists whenever a heuristic improves."""
-    heur = RelaxedPlanHeuristic(task)
-    evaluate = heur.evaluate
+    alternated, with a priority boost for the preferred lists whenever a heuristic improves.
+
+    The search runs in two phases. The first uses the layered FF heuristic for at most
+    ``FIRST_PHASE_EXPANSIONS`` expansions (enough for most tasks). If that does not settle the
+    task, the search starts over with the relaxed plans of the additive heuristic and a lookahead
+    (as in YAHSP) that follows each evaluated state's relaxed plan as far as it applies; this
+    second phase runs to completion (or the limits). Expansion counts add up over both phases."""
     lmh = LandmarkCountHeuristic(task) if landmarks and task.goal else None
+    first_limit = FIRST_PHASE_EXPANSIONS
+    if node_limit is not None and node_limit <= first_limit:
+        return _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, node_limit, boost, False)
+    first = _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, first_limit, boost, False)
+    if first.status != "nodes":
+        return first
+    rest = None if node_limit is None else node_limit - first.expanded
+    second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True), lmh, deadline, rest, boost, True)
+    return SearchOutcome(
+        second.status,
+        second.plan,
+        first.expanded + second.expanded,
+        first.generated + second.generated,
+        first.initial_h,
+    )
+
+
+def _gbfs(
+    task: Task,
+    heur: RelaxedPlanHeuristic,
+    lmh: LandmarkCountHeuristic | None,
+    deadline: float | None,
+    node_limit: int | None,
+    boost: int,
+    lookahead: bool,
+) -> SearchOutcome:
+    evaluate = heur.evaluate
     add = task.add
     dele = task.dele
     goal = task.goal
@@ -355,6 +528,47 @@ def greedy_search(
                 prio[3] -= boost
         generated += len(applicable)
         enqueue(state, acc, h, hl, applicable, preferred)
+        if not lookahead:
+            continue
+        # follow the relaxed plan as far as it applies, again from the state reached, as long as
+        # the FF value improves; the state reached is evaluated and expanded like any other
+        while True:
+            nxt, path = _lookahead(task, state, _relaxed_plan_in_order(heur))
+            if len(path) < 2 or nxt in parents:
+                break
+            parents[nxt] = (state, tuple(path))
+            if goal <= nxt:
+                return SearchOutcome("found", _extract(parents, nxt), expanded, generated, h0)
+            expanded += 1
+            if node_limit is not None and expanded > node_limit:
+                return SearchOutcome("nodes", [], expanded - 1, generated, h0)
+            h2, preferred, applicable = evaluate(nxt)
+            if h2 is None:
+                break
+            progress = False
+            if h2 < best_f:
+                best_f = h2
+                progress = True
+            if lmh is not None:
+                s = state
+                for po in path:
+                    s = (s - dele[po]) | add[po]
+                    acc = lmh.accept(s, acc)
+                hl, lpref = lmh.evaluate(nxt, acc, applicable)
+                if lpref:
+                    preferred = list(dict.fromkeys([*preferred, *lpref]))
+                if hl < best_l:
+                    best_l = hl
+                    progress = True
+            if progress:
+                prio[1] -= boost
+                if nq == 4:
+                    prio[3] -= boost
+            generated += len(applicable)
+            enqueue(nxt, acc, h2, hl, applicable, preferred)
+            if h2 >= h:
+                break
+            state, h = nxt, h2
     return SearchOutcome("exhausted", [], expanded, generated, h0)
 
 
@@ -363,7 +577,10 @@ def _extract(parents: dict, state) -> list[int]:
     entry = parents[state]
     while entry is not None:
         parent, o = entry
-        plan.append(o)
+        if isinstance(o, tuple):  # a lookahead path
+            plan.extend(reversed(o))
+        else:
+            plan.append(o)
         entry = parents[parent]
     plan.reverse()
     return plan
