@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import queue
-import threading
 import time
 from collections.abc import Callable
 
@@ -74,8 +73,3 @@ class GoalFollower:
             if event.stage in FINAL_STAGES:
                 return
 
-
-def run_in_background(fn: Callable[[], None]) -> threading.Thread:
-    thread = threading.Thread(target=fn, daemon=True)
-    thread.start()
-    return thread

@@ -111,22 +111,7 @@ class RelaxedPlanHeuristic:
                     if c == 1:
                         triggered.append(o)
                     unsat[o] = c - 1
-        # extract the relaxed plan
-        pre_lists = self.pre_lists
-        marked: set[int] = set()
-        stack = [g for g in goal if reached[g] >= 0]
-        while stack:
-            o = reached[stack.pop()]
-            if o >= 0 and o not in marked:
-                marked.add(o)
-                stack.extend(pre_lists[o])
-        self.last_supporter = reached
-        self.last_plan = marked
-        app = set(applicable)
-        preferred = [o for o in marked if o in app]
-        if unit:
-            return len(marked), preferred, applicable
-        return sum(costs[o] for o in marked), preferred, applicable
+        return self._relaxed_plan(reached, applicable)
 
     def _evaluate_additive(self, state: frozenset[int]):
         # Dijkstra-like exploration in order of additive cost: facts are settled cheapest first,
@@ -184,20 +169,26 @@ class RelaxedPlanHeuristic:
             if not buckets:
                 return None, (), applicable
             level = min(buckets)
+        return self._relaxed_plan(best, applicable)
+
+    def _relaxed_plan(self, supporter: list[int], applicable):
+        """Extract the relaxed plan by backchaining from the goal through each fact's supporter;
+        (its cost, preferred operators among the applicable ones, the applicable operators)."""
+        pre_lists = self.pre_lists
         marked: set[int] = set()
-        stack = [g for g in goal if best[g] >= 0]
+        stack = [g for g in self.goal if supporter[g] >= 0]
         while stack:
-            o = best[stack.pop()]
+            o = supporter[stack.pop()]
             if o >= 0 and o not in marked:
                 marked.add(o)
                 stack.extend(pre_lists[o])
-        self.last_supporter = best
+        self.last_supporter = supporter
         self.last_plan = marked
         app = set(applicable)
         preferred = [o for o in marked if o in app]
         if self.unit:
             return len(marked), preferred, applicable
-        return sum(costs[o] for o in marked), preferred, applicable
+        return sum(self.costs[o] for o in marked), preferred, applicable
 
 
 def _relaxed_plan_in_order(heur: RelaxedPlanHeuristic) -> list[int]:
