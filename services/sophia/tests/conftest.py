@@ -13,7 +13,7 @@ from logos_shared.facts import Fact
 
 F = Fact.parse
 
-BENCH_DIR = Path(__file__).resolve().parents[3].parent / "shared" / "benchmarks" / "pddl"
+BENCH_DIR = Path(__file__).resolve().parents[3] / "tests" / "data" / "pddl"
 
 
 def P(name: str, typ: str) -> Parameter:

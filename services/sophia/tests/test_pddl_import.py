@@ -12,7 +12,7 @@ from logos_sophia import pddl_import
 from logos_sophia.planning import PddlUnsupported, pddl
 from logos_validator.engine import ShapeValidator
 
-SUITE = Path(__file__).resolve().parents[3].parent / "shared" / "benchmarks" / "pddl"
+SUITE = Path(__file__).resolve().parents[3] / "tests" / "data" / "pddl"
 PROBLEMS = [("blocks", "probBLOCKS-4-0"), ("gripper", "prob01"), ("logistics00", "probLOGISTICS-4-0"),
             ("depot", "p01"), ("satellite", "p01-pfile1")]
 
