@@ -1,0 +1,194 @@
+"""Entities and Concepts: the taxonomy (IS_A ancestry) and entity views with typed geometry.
+
+An Entity node's type is a Concept it IS_A; Concepts form a taxonomy by IS_A among themselves.
+Geometry is in metres and kilograms, world frame, z up; ``position`` is the centre of the body,
+``size`` its full extents; an axis the graph does not give is None.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+import msgspec
+
+from logos_shared.graph import NodeRecord, PropertyValue, RelRecord
+from logos_shared.records._props import Props, put
+
+ENTITY = "Entity"
+CONCEPT = "Concept"
+IS_A = "IS_A"
+AXES = "xyz"
+
+Axes = tuple[float | None, float | None, float | None]
+NO_AXES: Axes = (None, None, None)
+
+
+class Taxonomy:
+    """The IS_A links among a set of records: an entity's types and their ancestry."""
+
+    def __init__(self, nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> None:
+        self.by_uuid = {n.uuid: n for n in nodes}
+        self.parents: dict[str, list[str]] = {}
+        for rel in rels:
+            if rel.type == IS_A:
+                self.parents.setdefault(rel.start, []).append(rel.end)
+
+    def concept_name(self, uuid: str) -> str | None:
+        node = self.by_uuid.get(uuid)
+        if node is None or CONCEPT not in node.labels:
+            return None
+        return Props(node).text("name")
+
+    def direct(self, uuid: str) -> tuple[str, ...]:
+        """The names of the Concepts a node IS_A directly, sorted."""
+        return tuple(sorted(n for n in map(self.concept_name, self.parents.get(uuid, ())) if n))
+
+    def type_of(self, uuid: str) -> str | None:
+        """A node's type: the first of its direct Concepts by name, None when it has none."""
+        direct = self.direct(uuid)
+        return direct[0] if direct else None
+
+    def levels(self, uuid: str) -> tuple[tuple[str, ...], ...]:
+        """The Concepts above a node, nearest first: level k holds those k + 1 IS_A links away."""
+        seen, level, out = {uuid}, [uuid], []
+        while level:
+            nxt = [p for u in level for p in self.parents.get(u, ()) if p not in seen]
+            seen.update(nxt)
+            names = tuple(sorted({n for n in map(self.concept_name, nxt) if n}))
+            if names:
+                out.append(names)
+            level = nxt
+        return tuple(out)
+
+
+class ConceptView(msgspec.Struct, frozen=True):
+    """A Concept node: a type of the taxonomy, its parent, and the words for it."""
+
+    uuid: str
+    name: str
+    parent: str | None = None
+    synonyms: tuple[str, ...] = ()
+    description: str = ""
+    scope: str = ""
+
+
+class EntityView(msgspec.Struct, frozen=True):
+    """An Entity node with its type, its ancestry and its typed geometry."""
+
+    uuid: str
+    name: str
+    kind: str | None = None
+    """Its type: the Concept it IS_A (None when it has none)."""
+    ancestry: tuple[tuple[str, ...], ...] = ()
+    """The Concepts above it, nearest first (see `Taxonomy.levels`)."""
+    position: Axes = NO_AXES
+    size: Axes = NO_AXES
+    colour: str | None = None
+    mass: float | None = None
+    friction: float | None = None
+    """The sliding friction coefficient."""
+    description: str = ""
+    synonyms: tuple[str, ...] = ()
+    scope: str = ""
+
+    @property
+    def ancestors(self) -> tuple[str, ...]:
+        """Its type and every Concept above it, nearest first."""
+        return tuple(name for level in self.ancestry for name in level)
+
+    def is_a(self, concept: str) -> bool:
+        return concept in self.ancestors
+
+
+def _axes(props: Props, stem: str) -> Axes:
+    x, y, z = (props.optional_number(f"{stem}_{a}") for a in AXES)
+    return (x, y, z)
+
+
+def entity_view(node: NodeRecord, taxonomy: Taxonomy) -> EntityView:
+    """The typed view of an Entity node; raises `InvalidRecord` naming a property of the wrong kind."""
+    props = Props(node)
+    return EntityView(
+        uuid=node.uuid,
+        name=props.text("name"),
+        kind=taxonomy.type_of(node.uuid),
+        ancestry=taxonomy.levels(node.uuid),
+        position=_axes(props, "position"),
+        size=_axes(props, "size"),
+        colour=props.optional_text("colour"),
+        mass=props.optional_number("mass"),
+        friction=props.optional_number("friction"),
+        description=props.text("description", ""),
+        synonyms=props.texts("synonyms"),
+        scope=props.text("scope", ""),
+    )
+
+
+def entities(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> tuple[EntityView, ...]:
+    """Every Entity among the records (typed by the records' IS_A links), sorted by name."""
+    nodes = list(nodes)
+    taxonomy = Taxonomy(nodes, rels)
+    views = [entity_view(n, taxonomy) for n in nodes if ENTITY in n.labels]
+    return tuple(sorted(views, key=lambda e: e.name))
+
+
+def concept_view(node: NodeRecord, taxonomy: Taxonomy) -> ConceptView:
+    props = Props(node)
+    return ConceptView(uuid=node.uuid, name=props.text("name"), parent=taxonomy.type_of(node.uuid),
+                       synonyms=props.texts("synonyms"), description=props.text("description", ""),
+                       scope=props.text("scope", ""))
+
+
+def concepts(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> tuple[ConceptView, ...]:
+    """Every Concept among the records, with its parent, sorted by name."""
+    nodes = list(nodes)
+    taxonomy = Taxonomy(nodes, rels)
+    return tuple(sorted((concept_view(n, taxonomy) for n in nodes if CONCEPT in n.labels), key=lambda c: c.name))
+
+
+def _common(props: dict[str, PropertyValue], view: EntityView | ConceptView) -> dict[str, PropertyValue]:
+    return put(props, description=view.description or None, synonyms=list(view.synonyms) or None,
+               scope=view.scope or None)
+
+
+def entity_records(view: EntityView, concept_uuids: Mapping[str, str]) -> tuple[NodeRecord, tuple[RelRecord, ...]]:
+    """The Entity node of a view and its IS_A link to the Concept of its kind (``concept_uuids``:
+    Concept name -> uuid). The ancestry above the kind is the taxonomy's, not the entity's."""
+    props: dict[str, PropertyValue] = {"name": view.name}
+    for stem, axes in (("position", view.position), ("size", view.size)):
+        put(props, **{f"{stem}_{a}": v for a, v in zip(AXES, axes)})
+    put(props, colour=view.colour, mass=view.mass, friction=view.friction)
+    node = NodeRecord(view.uuid, (ENTITY,), _common(props, view))
+    if view.kind is None:
+        return node, ()
+    return node, (RelRecord(IS_A, view.uuid, concept_uuids[view.kind]),)
+
+
+def concept_records(view: ConceptView, concept_uuids: Mapping[str, str]) -> tuple[NodeRecord, tuple[RelRecord, ...]]:
+    """The Concept node of a view and its IS_A link to its parent."""
+    node = NodeRecord(view.uuid, (CONCEPT,), _common({"name": view.name}, view))
+    if view.parent is None:
+        return node, ()
+    return node, (RelRecord(IS_A, view.uuid, concept_uuids[view.parent]),)
+
+
+def uuids_by_name(nodes: Iterable[NodeRecord], label: str) -> dict[str, str]:
+    """Name -> uuid of the nodes with a label (e.g. every Concept of a loaded domain)."""
+    return {Props(n).text("name"): n.uuid for n in nodes if label in n.labels}
+
+
+class Words(msgspec.Struct, frozen=True):
+    """What any node says about itself in words: its name, synonyms and description."""
+
+    name: str
+    synonyms: tuple[str, ...] = ()
+    description: str = ""
+
+
+def words_of(node: NodeRecord) -> Words | None:
+    """The words of a node, None when it has no name."""
+    props = Props(node)
+    name = props.text("name", "")
+    if not name:
+        return None
+    return Words(name, props.texts("synonyms"), props.text("description", ""))

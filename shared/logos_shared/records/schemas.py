@@ -1,0 +1,190 @@
+"""The domain model in the graph: process schemas, their typed parameters and state templates, the
+type tree, the entities and the current state.
+
+The one place where a `Schema` becomes records and records become a `Schema`:
+
+- a ProcessSchema node (labels Process, ProcessSchema) with ``name``, ``action``, ``cost`` (default
+  1), ``description`` and ``constraints`` (``"?a != ?b"`` or ``"?a = ?b"``);
+- HAS_PARAMETER to one Parameter node per parameter (``name``, ``index``), which IS_A its type;
+- REQUIRES / REQUIRES_NOT / CAUSES / DELETES to StateTemplate nodes (see `records.facts`).
+"""
+
+from __future__ import annotations
+
+import re
+import uuid as uuid_mod
+from collections import defaultdict
+from collections.abc import Callable, Iterable
+
+from logos_shared.domain import DomainModel, Entity, Parameter, Predicate, Schema, TypeDef
+from logos_shared.graph import GraphChange, NodeRecord, PropertyValue, RelRecord
+from logos_shared.records._props import InvalidRecord, Props, put
+from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy
+from logos_shared.records.facts import WORLD, current_facts, fact_of, state_records, template_node
+
+PROCESS = "Process"
+SCHEMA = "ProcessSchema"
+PARAMETER = "Parameter"
+HAS_PARAMETER = "HAS_PARAMETER"
+
+#: Relationship type from a process to its templates, by the `Schema` field it fills.
+CONDITIONS = {"requires": "REQUIRES", "requires_not": "REQUIRES_NOT", "causes": "CAUSES", "deletes": "DELETES"}
+
+WORLD_TYPE = "_World"
+"""The type of the `WORLD` entity in an imported scope."""
+
+_CONSTRAINT = re.compile(r"^\s*(\S+)\s*(!=|=)\s*(\S+)\s*$")
+_NAMESPACE = uuid_mod.UUID("0c6f4d1e-8a2b-4c3d-9e5f-7a1b2c3d4e5f")
+
+
+class _Index:
+    """Records indexed for reading: nodes by uuid and relationship ends by (type, start)."""
+
+    def __init__(self, nodes: list[NodeRecord], rels: list[RelRecord]) -> None:
+        self.by_uuid = {n.uuid: n for n in nodes}
+        self.out: dict[tuple[str, str], list[str]] = defaultdict(list)
+        for rel in rels:
+            self.out[(rel.type, rel.start)].append(rel.end)
+        self.taxonomy = Taxonomy(nodes, rels)
+
+    def targets(self, rel: str, start: str) -> list[NodeRecord]:
+        return [self.by_uuid[u] for u in self.out[(rel, start)] if u in self.by_uuid]
+
+
+# ------------------------------------------------------------------------------------------ reading
+def schema_of(node: NodeRecord, index: _Index) -> Schema:
+    """The `Schema` of a ProcessSchema node; raises `InvalidRecord` naming what cannot be read."""
+    props = Props(node)
+    name = props.text("action", "") or props.text("name")
+    params = []
+    for param in index.targets(HAS_PARAMETER, node.uuid):
+        p = Props(param)
+        kind = index.taxonomy.type_of(param.uuid)
+        if kind is None:
+            raise InvalidRecord(name, HAS_PARAMETER, f"parameter {p.text('name')} has no type (IS_A)")
+        params.append((p.integer("index", 0), Parameter(p.text("name"), kind)))
+    distinct, equal = [], []
+    for text in props.texts("constraints"):
+        match = _CONSTRAINT.match(text)
+        if match is None:
+            raise InvalidRecord(name, "constraints", f"cannot read {text!r} (expected '?a != ?b' or '?a = ?b')")
+        (distinct if match[2] == "!=" else equal).append((match[1], match[3]))
+    conditions = {field: tuple(sorted(map(fact_of, index.targets(rel, node.uuid))))
+                  for field, rel in CONDITIONS.items()}
+    return Schema(
+        name=name,
+        parameters=tuple(p for _, p in sorted(params, key=lambda ip: ip[0])),
+        distinct=tuple(distinct),
+        equal=tuple(equal),
+        cost=props.number("cost", 1.0),
+        description=props.text("description", ""),
+        **conditions,
+    )
+
+
+def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: str = "hcg") -> DomainModel:
+    """The `DomainModel` of a domain subgraph: Concepts, Entities, ProcessSchemas with their
+    Parameters and StateTemplates, and the current States with their HAS_STATE links."""
+    nodes, rels = list(nodes), list(rels)
+    index = _Index(nodes, rels)
+    types, entities, schemas = [], [], []
+    for node in nodes:
+        if CONCEPT in node.labels:
+            types.append(TypeDef(Props(node).text("name"), index.taxonomy.type_of(node.uuid)))
+        elif ENTITY in node.labels:
+            kind = index.taxonomy.type_of(node.uuid)
+            if kind is not None:
+                entities.append(Entity(Props(node).text("name"), kind))
+        elif SCHEMA in node.labels:
+            schemas.append(schema_of(node, index))
+    owned = {r.end for r in rels if r.start in index.by_uuid and ENTITY in index.by_uuid[r.start].labels}
+    facts = current_facts((n for n in nodes if n.uuid in owned), rels)
+    return DomainModel(
+        name=name,
+        types=tuple(sorted(types, key=lambda t: t.name)),
+        predicates=_predicates(schemas),
+        schemas=tuple(sorted(schemas, key=lambda s: s.name)),
+        entities=tuple(sorted(entities, key=lambda e: e.name)),
+        facts=facts,
+    )
+
+
+def _predicates(schemas: list[Schema]) -> tuple[Predicate, ...]:
+    """Each predicate once, typed by the parameters of the first template that uses it."""
+    predicates: dict[str, Predicate] = {}
+    for schema in sorted(schemas, key=lambda s: s.name):
+        typed = {p.name: p.type for p in schema.parameters}
+        for template in schema.requires + schema.requires_not + schema.causes + schema.deletes:
+            if template.predicate not in predicates:
+                params = tuple(Parameter(f"?x{i}", typed.get(a, "Object")) for i, a in enumerate(template.args))
+                predicates[template.predicate] = Predicate(template.predicate, params)
+    return tuple(sorted(predicates.values(), key=lambda p: p.name))
+
+
+def domain_uuids(nodes: Iterable[NodeRecord]) -> dict[str, str]:
+    """Name -> uuid of every Entity and ProcessSchema (what plans and states link to)."""
+    return {Props(n).text("name"): n.uuid for n in nodes if ENTITY in n.labels or SCHEMA in n.labels}
+
+
+# ------------------------------------------------------------------------------------------ writing
+Uuid = Callable[[str], str]
+"""Gives the uuid of a node from a key naming it (``schema:Grasp``, ``param:Grasp:?b``, ...)."""
+
+
+def scoped_uuid(scope: str) -> Uuid:
+    """Stable uuids for the nodes of a scope: writing the same model twice writes the same nodes."""
+    return lambda key: str(uuid_mod.uuid5(_NAMESPACE, f"{scope}|{key}"))
+
+
+def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
+                   scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
+    """The ProcessSchema node of a schema, its Parameters and its StateTemplates."""
+    scoped = {"scope": scope} if scope else {}
+    constraints = [f"{a} != {b}" for a, b in schema.distinct] + [f"{a} = {b}" for a, b in schema.equal]
+    props: dict[str, PropertyValue] = {"name": schema.name, "action": schema.name, "cost": float(schema.cost),
+                                       **scoped}
+    put(props, constraints=constraints or None, description=schema.description or None)
+    sid = uid(f"schema:{schema.name}")
+    nodes = [NodeRecord(sid, (PROCESS, SCHEMA), props)]
+    rels: list[RelRecord] = []
+    for i, param in enumerate(schema.parameters):
+        pid = uid(f"param:{schema.name}:{param.name}")
+        nodes.append(NodeRecord(pid, (PARAMETER,), {"name": param.name, "index": i, **scoped}))
+        rels.append(RelRecord(HAS_PARAMETER, sid, pid))
+        rels.append(RelRecord(IS_A, pid, concept_uuids[param.type]))
+    for field, rel in CONDITIONS.items():
+        for template in getattr(schema, field):
+            tid = uid(f"template:{schema.name}:{template}")
+            nodes.append(template_node(tid, template, scope))
+            rels.append(RelRecord(rel, sid, tid))
+    return nodes, rels
+
+
+def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tuple[GraphChange, dict[str, str]]:
+    """The change that writes a whole model under a scope (types, entities with the `WORLD` entity,
+    schemas, current states), and the uuid of every entity and schema by name."""
+    uid = uid or scoped_uuid(scope)
+    scoped = {"scope": scope} if scope else {}
+    nodes: list[NodeRecord] = []
+    rels: list[RelRecord] = []
+    concepts: dict[str, str] = {}
+    types = [(t.name, {}) for t in model.types]
+    types.append((WORLD_TYPE, {"description": "The world itself, owner of facts about no object."}))
+    for name, extra in types:
+        concepts[name] = uid(f"type:{name}")
+        nodes.append(NodeRecord(concepts[name], (CONCEPT,), {"name": name, **extra, **scoped}))
+    rels += [RelRecord(IS_A, concepts[t.name], concepts[t.parent]) for t in model.types if t.parent is not None]
+    uuids: dict[str, str] = {}
+    for entity in list(model.entities) + [Entity(WORLD, WORLD_TYPE)]:
+        uuids[entity.name] = uid(f"entity:{entity.name}")
+        nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, **scoped}))
+        rels.append(RelRecord(IS_A, uuids[entity.name], concepts[entity.type]))
+    for schema in model.schemas:
+        schema_nodes, schema_rels = schema_records(schema, uid, concepts, scope)
+        uuids[schema.name] = schema_nodes[0].uuid
+        nodes += schema_nodes
+        rels += schema_rels
+    state_nodes, state_rels = state_records(sorted(set(model.facts)), uuids, current=True, scope=scope)
+    unique = {n.uuid: n for n in nodes + state_nodes}
+    unique_rels = {r.key: r for r in rels + state_rels}
+    return GraphChange(upsert_nodes=tuple(unique.values()), upsert_rels=tuple(unique_rels.values())), uuids
