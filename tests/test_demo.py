@@ -64,7 +64,7 @@ def query(env, cypher: str) -> list[list]:
 
 
 def stages(stdout: str) -> list[str]:
-    return re.findall(r"^\s*(received|state|chain|planned|validated|imagined|replanning|executing|executed|"
+    return re.findall(r"^\s*(received|state|chain|planned|validated|imagined|rehearsed|replanning|executing|executed|"
                       r"mismatch|achieved|failed|recorded) ", stdout, flags=re.M)
 
 
@@ -81,10 +81,11 @@ def test_pick_and_place_demo(user):
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     seen = stages(out)
-    for stage in ("received", "state", "chain", "planned", "validated", "imagined", "executed", "achieved",
+    for stage in ("received", "state", "chain", "planned", "validated", "rehearsed", "executed", "achieved",
                   "recorded"):
         assert stage in seen, (stage, out)
-    assert seen.index("imagined") < seen.index("executed") < seen.index("achieved")
+    assert "imagined" not in seen  # no rehearsal failed
+    assert seen.index("rehearsed") < seen.index("executed") < seen.index("achieved")
     chain = out[out.index("backward chain"):out.index(" planned ")]
     for word in ("in(red_block, target_bin) ← Release", "holding(gripper, red_block) ← Grasp",
                  "arm_at(gripper, red_block) ← MoveToPreGrasp"):
@@ -166,7 +167,7 @@ def test_plan_query_explain_and_restart(running, stack_config):
     with Bus(stack_config.bus) as bus, GoalFollower(bus) as follower:
         goal_id = follower.achieve(Goal(facts=(Fact("in", ("green_block", "target_bin")),)), execute=False)
         stages_seen = [event.stage for event in follower.events(60)]
-    assert "imagined" in stages_seen and "executing" not in stages_seen
+    assert "rehearsed" in stages_seen and "executing" not in stages_seen
 
     # a restarted sophia still explains the plan, rebuilt from the HCG, and reports the goal
     sup = Supervisor(stack_config)

@@ -240,3 +240,40 @@ def test_recording_is_on_unless_switched_off():
     assert recording_enabled({"LOGOS_TALOS_RECORD": "1"})
     for off in ("0", "false", "No", " off "):
         assert not recording_enabled({"LOGOS_TALOS_RECORD": off})
+
+
+REACHED_RED = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
+
+
+def test_an_armed_push_fires_once_right_after_the_matching_step(world):
+    push = talos.Push(body="red_block", displacement=(0.12, 0.0))
+    with pytest.raises(BadRequest, match="at most one of push and stop"):
+        world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push, stop=True), timeout=CALL)
+    with pytest.raises(NotFound):
+        table = talos.Push(body="table", displacement=(0.1, 0.0))
+        world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=table), timeout=CALL)
+    armed = world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push), timeout=CALL)
+    assert armed.armed and armed.after == REACHED_RED
+    x0 = default_scene().blocks[0].pose.position[0]
+    # the matching step: its outcome observes the block pushed away from the gripper
+    reached = execute(world, pick_and_place()[0])
+    assert reached.success, reached.failure
+    assert reached.observed.poses["red_block"].position[0] == pytest.approx(x0 + 0.12, abs=0.01)
+    assert not reached.observed.holds("arm_at(gripper, red_block)")
+    # it fired once: the world stays as the push left it
+    assert observe(world).poses["red_block"].position == pytest.approx(
+        reached.observed.poses["red_block"].position, abs=0.005)
+
+
+def test_a_push_armed_for_another_step_or_disarmed_does_not_fire(world):
+    push = talos.Push(body="red_block", displacement=(0.12, 0.0))
+    other = talos.AfterStep(schema="MoveToPreGrasp", with_args=("blue_block",))
+    world.call(talos.DISTURB, talos.Disturb(after=other, push=push), timeout=CALL)
+    outcome = execute(world, pick_and_place()[0])
+    assert outcome.success and outcome.observed.holds("arm_at(gripper, red_block)")
+    world.call(talos.RESET, talos.Reset(), timeout=CALL)
+    world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push), timeout=CALL)
+    disarmed = world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED), timeout=CALL)
+    assert not disarmed.armed
+    outcome = execute(world, pick_and_place()[0])
+    assert outcome.success and outcome.observed.holds("arm_at(gripper, red_block)")

@@ -52,6 +52,7 @@ from logos_shared.ontology import (
     records_to_rdf,
     rel_statement_iri,
 )
+from logos_shared import records
 from logos_shared.topology import service
 from logos_validator.engine import ShapeValidator
 
@@ -97,14 +98,14 @@ class Content:
     def __init__(self, domain: GraphChange, seed: int) -> None:
         self.rng = random.Random(seed)
         self.onto = load_ontology()
-        self.concept = {str(n.properties["name"]): n.uuid for n in domain.upsert_nodes if "Concept" in n.labels}
-        self.schema = {str(n.properties["name"]): n.uuid for n in domain.upsert_nodes if "ProcessSchema" in n.labels}
+        self.concept = records.uuids_by_name(domain.upsert_nodes, "Concept")
+        self.schema = records.uuids_by_name(domain.upsert_nodes, "ProcessSchema")
         self.cells = 0
         self.variants: list[str] = []
         self.targets: list[tuple[str, str, str]] = []
         """(entity uuid, entity name, place name) of entities a commit may add a state to."""
-        self.domain_targets = [(n.uuid, str(n.properties["name"]), "table") for n in domain.upsert_nodes
-                               if "Entity" in n.labels and n.properties.get("name") != "table"]
+        self.domain_targets = [(uuid, name, "table") for name, uuid in
+                               records.uuids_by_name(domain.upsert_nodes, "Entity").items() if name != "table"]
         """The domain's own entities: used only to warm the stack up before the first size."""
 
     def uuid(self) -> str:
@@ -340,7 +341,7 @@ def measure_breakdown(bus: Bus, store: GraphStore, validator: ShapeValidator, em
         t3 = time.perf_counter()
         store.apply(change)
         t4 = time.perf_counter()
-        embedder.embed([str(change.upsert_nodes[0].properties["name"])])
+        embedder.embed([records.words_of(change.upsert_nodes[0]).name])
         t5 = time.perf_counter()
         assert reply.report.conforms and local.conforms, (reply.report, local)
         hood_s.append(t1 - t0)

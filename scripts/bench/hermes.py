@@ -72,7 +72,7 @@ def measure(parse, entries: list[dict], repeats: int) -> dict:
 
 
 def in_process(entries: list[dict], repeats: int) -> dict:
-    from logos_hcg_store.model import build_domain_model  # the model hcg-store would serve
+    from logos_shared.records import domain_model  # the model hcg-store would serve
     from logos_hermes.model import LocalIndex, default_model
     from logos_hermes.parser import Parser
     from logos_hermes.world import World
@@ -82,7 +82,7 @@ def in_process(entries: list[dict], repeats: int) -> dict:
     nodes, rels = list(change.upsert_nodes), list(change.upsert_rels)
     t0 = time.perf_counter()
     model = default_model()
-    world = World.from_records(nodes, rels, build_domain_model(nodes, rels, "pick_and_place"))
+    world = World.from_records(nodes, rels, domain_model(nodes, rels, "pick_and_place"))
     parser = Parser(world, model, LocalIndex(model, [n for n in nodes if {"Entity", "Concept"} & set(n.labels)]))
     setup = time.perf_counter() - t0
     result = measure(parser.parse, entries, repeats)

@@ -52,7 +52,7 @@ def one_run(bus: Bus, use_hermes: bool) -> dict[str, float]:
                 times["plan"] = event.duration_s
             elif event.stage == "validated":
                 times["validate"] = event.duration_s
-            elif event.stage == "imagined":
+            elif event.stage == "rehearsed":
                 times["imagine"] = event.duration_s
                 times["request_to_rehearsed"] = times["parse"] + time.perf_counter() - sent
             elif event.stage == "executed":
@@ -69,15 +69,13 @@ def one_run(bus: Bus, use_hermes: bool) -> dict[str, float]:
 
 def in_process(runs: int) -> dict[str, list[float]]:
     """Planning and validation of the same plan without the bus: the library and the SHACL engine."""
-    from logos_hcg_store.model import build_domain_model
-    from logos_sophia import records
+    from logos_shared import records
     from logos_sophia.planning import PlanFound, solve
     from logos_validator.engine import ShapeValidator
 
     domain = load_domain(default_domain_path())
-    model = build_domain_model(list(domain.upsert_nodes), list(domain.upsert_rels))
-    uuids = {str(n.properties["name"]): n.uuid for n in domain.upsert_nodes
-             if ("Entity" in n.labels or "ProcessSchema" in n.labels)}
+    model = records.domain_model(domain.upsert_nodes, domain.upsert_rels)
+    uuids = records.domain_uuids(domain.upsert_nodes)
     context = Neighbourhood(nodes=domain.upsert_nodes, rels=domain.upsert_rels)
     shapes = ShapeValidator()
     goal = parse_goal(FORMAL)
@@ -87,7 +85,8 @@ def in_process(runs: int) -> dict[str, list[float]]:
         result = solve(model, goal)
         t1 = time.perf_counter()
         assert isinstance(result, PlanFound)
-        change = records.plan_change(records.new_id(), result.plan, goal, model, uuids)
+        change = records.plan_change(records.PlanHeader.new(records.new_id(), result.plan, goal), result.plan,
+                                     model, uuids)
         report = shapes.validate(change, context)
         t2 = time.perf_counter()
         assert report.conforms, report.violations

@@ -14,6 +14,7 @@ from typing import Protocol
 import numpy as np
 
 from logos_shared.graph import NodeRecord
+from logos_shared.records import words_of
 
 
 class Embedder(Protocol):
@@ -87,14 +88,12 @@ class CachedEmbedder:
 
 def node_text(node: NodeRecord) -> str | None:
     """What a node is embedded as: its name (underscores as spaces), synonyms and description."""
-    props = node.properties
-    name = props.get("name")
-    if not name:
+    words = words_of(node)
+    if words is None:
         return None
-    parts = [str(name).replace("_", " ")]
-    synonyms = props.get("synonyms")
-    if isinstance(synonyms, list) and synonyms:
-        parts.append("also called " + ", ".join(str(s) for s in synonyms))
-    if props.get("description"):
-        parts.append(str(props["description"]))
+    parts = [words.name.replace("_", " ")]
+    if words.synonyms:
+        parts.append("also called " + ", ".join(words.synonyms))
+    if words.description:
+        parts.append(words.description)
     return ". ".join(parts)

@@ -6,7 +6,8 @@
 - `records_to_rdf()` / `rdf_to_records()` are the mapping between `NodeRecord` / `RelRecord` and RDF.
   The rules are documented at the top of ``ontology/core.ttl``.
 - `load_domain(path)` turns a domain Turtle file into the `GraphChange` that loads it into the HCG.
-- `state_fact()` / `fact_properties()` convert between State(Template) nodes and `Fact`.
+
+How values are laid out as records (facts, entities, schemas, plans) is `logos_shared.records`.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from rdflib.collection import Collection
 
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, PropertyValue, RelRecord
+from logos_shared.records.facts import state_uuid
 
 LOGOS = Namespace("https://w3id.org/logos/core#")
 """Namespace of the core vocabulary (classes, relationships, properties)."""
@@ -198,14 +200,6 @@ REL_IRI_PREFIX = "urn:logos:rel:"
 def rel_statement_iri(rel_type: str, start: str, end: str) -> URIRef:
     """The IRI of the rdf:Statement reifying a relationship (identified by type, start, end)."""
     return URIRef(f"{REL_IRI_PREFIX}{rel_type}:{start}:{end}")
-
-
-STATE_UUID_NAMESPACE = uuid_mod.UUID("5b0f3c1e-2a4d-4e8f-9c6b-7d1a2e3f4b5c")
-
-
-def state_uuid(fact: Fact, scope: str = "") -> str:
-    """The uuid of the State node of a ground fact: one node per fact (and scope), whoever writes it."""
-    return str(uuid_mod.uuid5(STATE_UUID_NAMESPACE, f"{scope}/{fact}" if scope else str(fact)))
 
 
 def domain_uuid(iri: str) -> str:
@@ -417,19 +411,3 @@ def load_domain(path: str | os.PathLike[str], ontology: Ontology | None = None) 
 def default_domain_path(name: str = "pick_and_place") -> Path:
     """``ontology/domains/<name>.ttl``."""
     return default_ontology_dir() / "domains" / f"{name}.ttl"
-
-
-# ------------------------------------------------------------------------------------------------
-# Facts
-# ------------------------------------------------------------------------------------------------
-def state_fact(node: NodeRecord) -> Fact:
-    """The fact (or template) a State / StateTemplate node stands for."""
-    args = node.properties.get("args", [])
-    if not isinstance(args, list):
-        raise ValueError(f"node {node.uuid}: args is not a list")
-    return Fact(str(node.properties["predicate"]), tuple(str(a) for a in args))
-
-
-def fact_properties(fact: Fact) -> dict[str, PropertyValue]:
-    """The properties of a State / StateTemplate node for a fact: predicate, args and a readable name."""
-    return {"name": str(fact), "predicate": fact.predicate, "args": list(fact.args)}

@@ -137,7 +137,7 @@ def _achieve(args, out: Output, execute: bool) -> int:
                 shower.show(event)
                 if event.stage in ("achieved", "failed"):
                     final = event.stage
-                if not execute and event.stage == "imagined" and event.message.startswith("rehearsal succeeded"):
+                if not execute and event.stage == "rehearsed":
                     final = "rehearsed"
     return EXIT_OK if final in ("achieved", "rehearsed") else EXIT_FAILED
 
@@ -221,12 +221,13 @@ def cmd_state(args, out: Output) -> int:
 
 def cmd_plans(args, out: Output) -> int:
     from logos_shared.messages import hcg_store as hcg
+    from logos_shared.records import plan_headers
 
     with _bus() as bus:
         plans = bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes
     out.data({"plans": plans})
-    rows = [[p.uuid, str(p.properties.get("status", "")), ", ".join(map(str, p.properties.get("goal", []))),
-             str(p.properties.get("created_at", ""))] for p in plans]
+    rows = [[p.plan_id, p.status, ", ".join([str(f) for f in p.goal.facts] + [f"not {f}" for f in p.goal.facts_not]),
+             p.created_at] for p in plan_headers(plans)]
     out.table("plans", ["plan", "status", "goal", "created"], rows)
     return EXIT_OK
 

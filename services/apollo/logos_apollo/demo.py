@@ -2,24 +2,33 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import time
 from dataclasses import dataclass
 
 from logos_apollo.client import GoalFollower, parse_goal
 from logos_apollo.output import Output
-from logos_apollo.supervisor import Supervisor, stop_pid
+from logos_apollo.supervisor import Supervisor
+from logos_shared import records
 from logos_shared.bus import Bus
 from logos_shared.config import Config
 from logos_shared.domain import Goal
 from logos_shared.errors import LogosError
-from logos_shared.graph import GraphChange, NodeRecord, RelRecord
+from logos_shared.graph import GraphChange
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import sophia, talos
 from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.topology import service
+from logos_shared.world import Step
 
-OBSTACLE_UUID = "6f1d2c3b-4a5e-4f60-8b7c-9d0e1f2a3b4c"
+PILLAR = records.EntityView(
+    uuid="6f1d2c3b-4a5e-4f60-8b7c-9d0e1f2a3b4c", name="pillar", kind="Obstacle",
+    description="A tall pillar standing between the red block and the bin.",
+    position=(0.025, -0.025, 0.525), size=(0.08, 0.08, 0.25), colour="grey",
+)
+"""The obstacle of the obstacle scenario."""
+
 GOAL_TIMEOUT_S = 120.0
+TALOS_EXIT_TIMEOUT_S = 30.0
 
 
 @dataclass
@@ -29,7 +38,12 @@ class Scenario:
     request: str
     formal: str
     expect_achieved: bool = True
-    step_delay_s: float = 0.0
+    disturbance: talos.Disturb | None = None
+    """Armed in talos before the goal: it fires right after the step it names, whatever the timing."""
+
+
+REACHED_RED_BLOCK = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
+"""The step after which the gripper is at the red block."""
 
 
 SCENARIOS = {
@@ -37,12 +51,15 @@ SCENARIOS = {
         Scenario("pick-and-place", "the seed scenario", "put the red block in the bin", "in(red_block, target_bin)"),
         Scenario("obstacle", "a tall obstacle between block and bin: the direct move collides in rehearsal",
                  "put the red block in the bin", "in(red_block, target_bin)"),
-        Scenario("surprise", "the block is pushed elsewhere on the table between two steps",
-                 "put the red block in the bin", "in(red_block, target_bin)", step_delay_s=1.0),
+        Scenario("surprise", "the block is pushed elsewhere on the table when the gripper has reached it",
+                 "put the red block in the bin", "in(red_block, target_bin)",
+                 disturbance=talos.Disturb(after=REACHED_RED_BLOCK,
+                                           push=talos.Push(body="red_block", displacement=(0.12, 0.0)))),
         Scenario("impossible", "a goal no process can cause", "put the table in the bin",
                  "in(table, target_bin)", expect_achieved=False),
         Scenario("service-down", "talos stops mid-plan, then comes back", "put the red block in the bin",
-                 "in(red_block, target_bin)", expect_achieved=False, step_delay_s=1.0),
+                 "in(red_block, target_bin)", expect_achieved=False,
+                 disturbance=talos.Disturb(after=talos.AfterStep(), stop=True)),
     )
 }
 
@@ -78,23 +95,16 @@ class Demo:
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 
     def _set_obstacle(self, bus: Bus, present: bool, domain: GraphChange) -> None:
-        concept = next(n.uuid for n in domain.upsert_nodes
-                       if "Concept" in n.labels and n.properties.get("name") == "Obstacle")
+        wall, is_a = records.entity_records(PILLAR, records.uuids_by_name(domain.upsert_nodes, "Concept"))
         if present:
-            wall = NodeRecord(OBSTACLE_UUID, ("Entity",), {
-                "name": "pillar", "description": "A tall pillar standing between the red block and the bin.",
-                "position_x": 0.025, "position_y": -0.025, "position_z": 0.525,
-                "size_x": 0.08, "size_y": 0.08, "size_z": 0.25, "colour": "grey",
-            })
-            change = GraphChange(upsert_nodes=(wall,), upsert_rels=(RelRecord("IS_A", OBSTACLE_UUID, concept),))
+            change = GraphChange(upsert_nodes=(wall,), upsert_rels=is_a)
             self.out.say("placed a 25 cm pillar between the red block and the bin")
         else:
             try:
-                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=OBSTACLE_UUID))
+                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=PILLAR.uuid))
             except LogosError:
                 return
-            change = GraphChange(delete_nodes=(OBSTACLE_UUID,),
-                                 delete_rels=(RelRecord("IS_A", OBSTACLE_UUID, concept),))
+            change = GraphChange(delete_nodes=(PILLAR.uuid,), delete_rels=is_a)
         reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="demo: obstacle"), timeout=30)
         if isinstance(reply, hcg.Rejected):
             raise LogosError(f"the obstacle change was rejected: {reply.violations[0].message}")
@@ -117,28 +127,44 @@ class Demo:
             self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
             self.out.say(f'request: "{scenario.request}"')
             goal = self.goal_for(bus, scenario)
-            disturb = self._disturbance(bus, scenario)
-            outcome = self._follow(bus, goal, scenario, disturb)
+            if scenario.disturbance is not None:
+                bus.call(talos.DISTURB, scenario.disturbance, timeout=30)
+            outcome = self._follow(bus, goal, scenario)
             if scenario.name == "service-down":
                 return self._after_talos_restart(bus, goal, outcome)
             return outcome == "achieved" if scenario.expect_achieved else outcome == "failed"
 
-    def _follow(self, bus: Bus, goal: Goal, scenario: Scenario, disturb) -> str:
+    def _follow(self, bus: Bus, goal: Goal, scenario: Scenario) -> str:
         outcome = "unknown"
+        disturbance, fired = scenario.disturbance, False
         with GoalFollower(bus) as follower:
-            goal_id = follower.achieve(goal, request=scenario.request, step_delay_s=scenario.step_delay_s)
+            goal_id = follower.achieve(goal, request=scenario.request)
             self.out.data({"goal_id": goal_id})
             for event in follower.events(GOAL_TIMEOUT_S):
                 self.show(event)
                 if event.stage in ("achieved", "failed"):
                     outcome = event.stage
-                if disturb is not None:
-                    disturb(event)
+                if disturbance is not None and not fired and _after(disturbance.after, event):
+                    fired = True
+                    self._tell_disturbance(bus, disturbance)
+        if disturbance is not None and not fired:
+            bus.call(talos.DISTURB, talos.Disturb(after=disturbance.after), timeout=30)  # disarm it
         return outcome
+
+    def _tell_disturbance(self, bus: Bus, disturbance: talos.Disturb) -> None:
+        """Say what the disturbance that fired after the event's step did."""
+        if disturbance.push is not None:
+            body = disturbance.push.body
+            pose = bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state.poses[body].position
+            self.out.say(f"[yellow]  surprise:[/] pushed the {body.replace('_', ' ')} to "
+                         f"({pose[0]:.2f}, {pose[1]:.2f})")
+        elif disturbance.stop:
+            self.out.say("[yellow]  talos stopped[/]")
 
     def show(self, event: sophia.Progress) -> None:
         self.out.data(event)
-        style = {"failed": "bold red", "mismatch": "yellow", "achieved": "bold green", "imagined": "cyan"}
+        style = {"failed": "bold red", "mismatch": "yellow", "achieved": "bold green", "imagined": "cyan",
+                 "rehearsed": "cyan"}
         colour = style.get(event.stage, "white")
         text = event.message
         if event.stage == "executed" and event.facts:
@@ -147,39 +173,23 @@ class Demo:
             text += ": " + ", ".join(map(str, event.facts))
         self.out.say(f"[{colour}]{event.stage:>10}[/] {text}")
 
-    def _disturbance(self, bus: Bus, scenario: Scenario) -> Callable | None:
-        if scenario.name == "surprise":
-            done = []
-
-            def push(event: sophia.Progress) -> None:
-                # when the gripper has just reached the red block, push the block away from it
-                reached = event.message.startswith("MoveToPreGrasp(") and "red_block): done" in event.message
-                if event.stage == "executed" and reached and not done:
-                    done.append(True)
-                    obs = bus.call(talos.PUSH, talos.Push(body="red_block", displacement=(0.12, 0.0)), timeout=30)
-                    pose = obs.state.poses["red_block"].position
-                    self.out.say(f"[yellow]  surprise:[/] pushed the red block to ({pose[0]:.2f}, {pose[1]:.2f})")
-            return push
-        if scenario.name == "service-down":
-            done = []
-
-            def stop_talos(event: sophia.Progress) -> None:
-                if event.stage == "executed" and event.step == 0 and not done:
-                    done.append(True)
-                    for comp in self.supervisor.running_components():
-                        if comp.name == "talos":
-                            stop_pid(comp.pid, comp.marker)
-                            self.out.say("[yellow]  talos stopped[/]")
-            return stop_talos
-        return None
-
     def _after_talos_restart(self, bus: Bus, goal: Goal, outcome: str) -> bool:
         if outcome != "failed":
             self.out.error("sophia did not report the failure of talos")
             return False
+        deadline = time.monotonic() + TALOS_EXIT_TIMEOUT_S
+        while any(c.name == "talos" for c in self.supervisor.running_components()):
+            if time.monotonic() > deadline:
+                self.out.error(f"talos did not exit within {TALOS_EXIT_TIMEOUT_S:g} s")
+                return False
+            time.sleep(0.1)
         self.supervisor.restart_service(service("talos"), bus)
         self.out.say("talos restarted")
         bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
-        again = self._follow(bus, goal, SCENARIOS["pick-and-place"], None)
+        again = self._follow(bus, goal, SCENARIOS["pick-and-place"])
         return again == "achieved"
 
+
+def _after(step: talos.AfterStep, event: sophia.Progress) -> bool:
+    """The event reports the execution of a step that ``step`` matches (by its typed fields)."""
+    return event.stage == "executed" and step.matches(Step(event.schema, event.args))

@@ -10,6 +10,7 @@ from pymilvus import DataType, MilvusClient, MilvusException
 from logos_shared.embedding import Embedder, node_text
 from logos_shared.errors import Unavailable
 from logos_shared.graph import NodeRecord
+from logos_shared.records import words_of
 
 
 _LABEL = re.compile(r"^[A-Z][A-Za-z0-9]*$")
@@ -47,7 +48,7 @@ class SemanticIndex:
             return 0
         vectors = self.embedder.embed([text for _, text in rows])
         data = [
-            {"uuid": n.uuid, "name": str(n.properties["name"])[:512], "labels": ",".join(n.labels)[:512],
+            {"uuid": n.uuid, "name": words_of(n).name[:512], "labels": ",".join(n.labels)[:512],
              "embedding": vec.tolist()}
             for (n, _), vec in zip(rows, vectors)
         ]

@@ -9,13 +9,13 @@ from collections.abc import Callable
 
 import msgspec
 
-from logos_hcg_store.model import build_domain_model
 from logos_hcg_store.semantic import SemanticIndex
 from logos_hcg_store.store import GraphStore
 from logos_shared.errors import NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord, ValidationReport
 from logos_shared.messages import hcg_store as msg
+from logos_shared.records import domain_model, domain_uuids
 
 log = logging.getLogger("logos.hcg_store")
 
@@ -104,12 +104,8 @@ class HcgService:
 
     def domain_model(self, scope: str = "") -> msg.DomainModelReply:
         nodes, rels = self.store.domain_subgraph(scope)
-        uuids = {
-            str(n.properties["name"]): n.uuid
-            for n in nodes if ("Entity" in n.labels or "ProcessSchema" in n.labels) and "name" in n.properties
-        }
-        model = build_domain_model(nodes, rels, name=scope or "hcg")
-        return msg.DomainModelReply(model=model, revision=self.revision, uuids=uuids)
+        model = domain_model(nodes, rels, name=scope or "hcg")
+        return msg.DomainModelReply(model=model, revision=self.revision, uuids=domain_uuids(nodes))
 
     def query(self, cypher: str, parameters: dict, limit: int) -> msg.QueryResult:
         columns, rows, truncated = self.store.read_only(cypher, parameters, limit)

@@ -17,6 +17,7 @@ from logos_shared.errors import BadRequest, InvalidChange
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
 from logos_shared.ontology import Ontology
+from logos_shared.records import fact_of
 
 BASE_LABEL = "Node"
 
@@ -231,7 +232,7 @@ class GraphStore:
         )
         if not records:
             return None
-        return sorted(Fact(s["predicate"], tuple(s["args"])) for s in records[0]["states"])
+        return sorted(fact_of(node_record(s)) for s in records[0]["states"])
 
     def current_states(self, entity: str = "", scope: str = "") -> list[Fact] | None:
         """Current states of an entity by name (None if unknown), or of all entities, in one scope."""
@@ -243,10 +244,10 @@ class GraphStore:
         records = self._read(
             "MATCH (e:Entity)-[h:HAS_STATE {current: true}]->(s:State) "
             "WHERE ($name = '' OR e.name = $name) AND coalesce(e.scope, '') = $scope "
-            "RETURN s.predicate AS p, s.args AS a",
+            "RETURN s",
             name=entity, scope=scope,
         )
-        return sorted({Fact(r["p"], tuple(r["a"])) for r in records})
+        return sorted({fact_of(node_record(r["s"])) for r in records})
 
     def subgraph(self, query: str, **params) -> tuple[list[NodeRecord], list[RelRecord]]:
         """Nodes and relationships returned by a read query as ``nodes`` and ``rels`` lists."""

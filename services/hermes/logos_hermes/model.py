@@ -16,6 +16,7 @@ import numpy as np
 
 from logos_shared.embedding import CachedEmbedder, UniversalSentenceEncoder, node_text
 from logos_shared.graph import NodeRecord
+from logos_shared.records import words_of
 
 
 class LanguageModel(Protocol):
@@ -62,7 +63,7 @@ class LocalIndex:
             node = self._nodes[int(i)]
             if labels and not set(labels) & set(node.labels):
                 continue
-            out.append(Hit(str(node.properties["name"]), tuple(node.labels), float(scores[int(i)])))
+            out.append(Hit(words_of(node).name, tuple(node.labels), float(scores[int(i)])))
             if len(out) >= limit:
                 break
         return out

@@ -10,6 +10,7 @@ from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
+from logos_shared import records
 from logos_shared.domain import DomainModel
 from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
@@ -104,22 +105,11 @@ class World:
                      model: DomainModel | None = None, revision: str = "") -> World:
         """Entities and Concepts from HCG records (IS_A gives types and the tree); the model adds
         types the records lack and the schemas and facts."""
-        nodes = list(nodes)
-        by_uuid = {n.uuid: n for n in nodes}
-        parent_of: dict[str, str] = {}
-        for r in rels:
-            if r.type == "IS_A" and r.start in by_uuid and r.end in by_uuid:
-                parent_of.setdefault(r.start, str(by_uuid[r.end].properties.get("name", "")))
-        concepts: dict[str, ConceptInfo] = {}
-        for n in nodes:
-            if "Concept" in n.labels and n.properties.get("name"):
-                name = str(n.properties["name"])
-                syns = n.properties.get("synonyms") or []
-                concepts[name] = ConceptInfo(
-                    name, parent_of.get(n.uuid),
-                    tuple(str(s).lower() for s in syns) if isinstance(syns, list) else (),
-                    str(n.properties.get("description", "")),
-                )
+        nodes, rels = list(nodes), list(rels)
+        concepts: dict[str, ConceptInfo] = {
+            c.name: ConceptInfo(c.name, c.parent, tuple(s.lower() for s in c.synonyms), c.description)
+            for c in records.concepts(nodes, rels) if c.name
+        }
         if model is not None:
             for t in model.types:
                 if t.name not in concepts:
@@ -129,22 +119,18 @@ class World:
                     concepts[t.name] = ConceptInfo(c.name, t.parent, c.synonyms, c.description)
         model_types = {e.name: e.type for e in model.entities} if model is not None else {}
         entities: dict[str, EntityInfo] = {}
-        for n in nodes:
-            if "Entity" not in n.labels or not n.properties.get("name"):
+        for e in records.entities(nodes, rels):
+            if not e.name:
                 continue
-            name = str(n.properties["name"])
-            kind = model_types.get(name) or parent_of.get(n.uuid) or "Object"
+            kind = model_types.get(e.name) or e.kind or "Object"
             ancestors = [kind]
             while (p := concepts.get(ancestors[-1])) is not None and p.parent and p.parent not in ancestors:
                 ancestors.append(p.parent)
-            colour = str(n.properties.get("colour", "") or "").lower().replace("_", " ")
+            colour = (e.colour or "").lower().replace("_", " ")
             colour = lexicon.COLOUR_OF.get(colour, (colour, False))[0]
-            x = n.properties.get("position_x")
-            entities[name] = EntityInfo(
-                name=name, type=kind, ancestors=tuple(ancestors), colour=colour,
-                description=str(n.properties.get("description", "")),
-                x=float(x) if isinstance(x, (int, float)) else None,
-                words=tuple(w for w in name.lower().replace("-", "_").split("_") if w),
+            entities[e.name] = EntityInfo(
+                name=e.name, type=kind, ancestors=tuple(ancestors), colour=colour, description=e.description,
+                x=e.position[0], words=tuple(w for w in e.name.lower().replace("-", "_").split("_") if w),
             )
         return cls(entities=entities, concepts=concepts, model=model, revision=revision)
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import pytest
 
-from logos_hcg_store.model import build_domain_model  # test-only: the model hcg-store would serve
+from logos_shared.records import domain_model as read_domain_model
 from logos_hermes.model import LocalIndex, default_model
 from logos_hermes.parser import Parser
 from logos_hermes.world import World
@@ -23,7 +23,7 @@ def records():
 @pytest.fixture(scope="session")
 def domain_model(records):
     nodes, rels = records
-    return build_domain_model(nodes, rels, "pick_and_place")
+    return read_domain_model(nodes, rels, "pick_and_place")
 
 
 @pytest.fixture(scope="session")

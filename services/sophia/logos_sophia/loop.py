@@ -19,10 +19,11 @@ from logos_shared.errors import LogosError
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange
 from logos_shared.messages.sophia import Progress
+from logos_shared import records
 from logos_shared.plans import GOAL, INIT, Plan, PlanStep
+from logos_shared.records import PlanHeader, StoredStep
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
-from logos_sophia import records
-from logos_sophia.planning import PlanFound, PlanningModelError, solve
+from logos_sophia.planning import PlanFound, PlanningModelError, Unsolvable, solve
 
 log = logging.getLogger("logos.sophia")
 
@@ -47,8 +48,8 @@ class Attempt:
     plan: Plan
     outcome: str
     """"rehearsal failed: …", "mismatch after …", "achieved", …"""
-    props: dict = field(default_factory=dict)
-    """The Plan node's properties as committed."""
+    header: PlanHeader | None = None
+    """The Plan node as committed."""
     running: int | None = None
     """The step being executed, if any."""
 
@@ -64,6 +65,11 @@ class GoalRecord:
 
 def apply_step(facts: frozenset[Fact], step: PlanStep) -> frozenset[Fact]:
     return (facts - set(step.deletes)) | set(step.causes)
+
+
+def _about(step: PlanStep) -> dict:
+    """The typed fields of a progress event about a step."""
+    return {"step": step.index, "schema": step.schema, "args": step.args}
 
 
 def goal_holds(goal: Goal, facts: frozenset[Fact]) -> bool:
@@ -128,7 +134,8 @@ class GoalRunner:
                 result = solve(model, goal, time_limit=self.time_limit_s, exclude_actions=excluded)
                 plan_s = time.perf_counter() - started
                 if not isinstance(result, PlanFound):
-                    reason = getattr(result, "reason", None) or f"search stopped at its {result.which} limit"
+                    reason = (result.reason if isinstance(result, Unsolvable)
+                              else f"search stopped at its {result.which} limit")
                     tried = "; ".join(f"{a.plan_id[:8]}: {a.outcome}" for a in record.attempts)
                     return self._fail(record, f"no plan: {reason}" + (f" (tried {tried})" if tried else ""))
                 plan = result.plan
@@ -139,7 +146,7 @@ class GoalRunner:
                 self._say(record, "planned", "\n".join(f"{s.index}: {s.signature}" for s in plan.steps),
                           plan_id=plan_id, duration_s=plan_s)
                 started = time.perf_counter()
-                props = attempt.props = self._commit_plan(record, plan_id, plan, model, uuids)
+                header = attempt.header = self._commit_plan(record, plan_id, plan, model, uuids)
                 self._say(record, "validated", "the plan conforms to the shapes and is in the HCG",
                           plan_id=plan_id, duration_s=time.perf_counter() - started)
                 started = time.perf_counter()
@@ -151,19 +158,19 @@ class GoalRunner:
                     failure = rollout.outcomes[idx].failure
                     why = failure.describe() if failure is not None else "failed"
                     attempt.outcome = f"rehearsal of {plan.steps[idx].signature} failed: {why}"
-                    self._record_failure(plan_id, props, plan, idx, why)
-                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, step=idx, failure=why,
-                              duration_s=imagine_s)
+                    self._record_failure(plan_id, header, plan, idx, why)
+                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why,
+                              duration_s=imagine_s, **_about(plan.steps[idx]))
                     excluded.append(plan.steps[idx].signature)
                     self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
                     continue
-                self._say(record, "imagined", f"rehearsal succeeded ({len(rollout.outcomes)} steps)", plan_id=plan_id,
-                          duration_s=imagine_s)
+                self._say(record, "rehearsed", f"rehearsal succeeded ({len(rollout.outcomes)} steps)",
+                          plan_id=plan_id, duration_s=imagine_s)
                 if not execute:
                     attempt.outcome = "rehearsed"
                     record.status = "rehearsed"
                     return record
-                done, model = self._execute(record, plan_id, props, plan, model, uuids)
+                done, model = self._execute(record, plan_id, header, plan, model, uuids)
                 if done:
                     return record
             return self._fail(record, f"gave up after {MAX_PLANS} plans")
@@ -173,29 +180,25 @@ class GoalRunner:
             return self._fail(record, str(exc))
 
     # stages ------------------------------------------------------------------------------------
-    def _commit_plan(self, record, plan_id, plan, model, uuids) -> dict:
-        change = records.plan_change(plan_id, plan, record.goal, model, uuids)
-        props = dict(change.upsert_nodes[0].properties)
-        props["description"] = f"goal {record.goal_id}"
-        change = msgspec.structs.replace(
-            change, upsert_nodes=(msgspec.structs.replace(change.upsert_nodes[0], properties=props),)
-            + change.upsert_nodes[1:])
-        self.graph.commit(change, f"plan {plan_id}")
-        return props
+    def _commit_plan(self, record, plan_id, plan, model, uuids) -> PlanHeader:
+        header = PlanHeader.new(plan_id, plan, record.goal, goal_id=record.goal_id)
+        self.graph.commit(records.plan_change(header, plan, model, uuids), f"plan {plan_id}")
+        return header
 
-    def _step_props(self, plan_id: str, step: PlanStep) -> dict:
-        return {"name": step.signature, "action": step.schema, "args": list(step.args), "index": step.index,
-                "planned_time": float(step.index)}
+    @staticmethod
+    def _status(header: PlanHeader, status: str, *steps: StoredStep, description: str = "") -> GraphChange:
+        """The change that sets a plan's status (and some of its steps')."""
+        header = msgspec.structs.replace(header, status=status, description=description or header.description)
+        return records.status_change(header, steps)
 
-    def _record_failure(self, plan_id, props, plan, idx, why) -> None:
-        step_props = {**self._step_props(plan_id, plan.steps[idx]), "description": f"imagined failure: {why}"}
-        self.graph.commit(records.status_change(plan_id, props, "failed", {idx: (step_props, "failed")}),
-                          f"imagined failure in {plan_id}")
+    def _record_failure(self, plan_id, header, plan, idx, why) -> None:
+        failed = StoredStep(plan.steps[idx], "failed", f"imagined failure: {why}")
+        self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
-    def _execute(self, record, plan_id, props, plan, model, uuids) -> tuple[bool, DomainModel]:
+    def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
         """Run the steps; (True, model) when the goal was observed, (False, model-from-observation) to replan."""
         attempt = record.attempts[-1]
-        self.graph.commit(records.status_change(plan_id, props, "running"), f"executing {plan_id}")
+        self.graph.commit(self._status(header, "running"), f"executing {plan_id}")
         expected = frozenset(model.facts)
         for step in plan.steps:
             if step.index and self.step_delay_s:
@@ -203,11 +206,10 @@ class GoalRunner:
             if step.index:
                 observed = frozenset(self.world.observe().facts)
                 if observed != expected:
-                    return False, self._mismatch(record, plan_id, props, plan, step.index, model, uuids, expected,
+                    return False, self._mismatch(record, plan_id, header, plan, step.index, model, uuids, expected,
                                                  observed, f"before {step.signature}")
-            self._say(record, "executing", step.signature, plan_id=plan_id, step=step.index)
-            step_props = self._step_props(plan_id, step)
-            self.graph.commit(records.status_change(plan_id, props, "running", {step.index: (step_props, "running")}),
+            self._say(record, "executing", step.signature, plan_id=plan_id, **_about(step))
+            self.graph.commit(self._status(header, "running", StoredStep(step, "running")),
                               f"step {step.index} running")
             attempt.running = step.index
             started = time.perf_counter()
@@ -218,39 +220,39 @@ class GoalRunner:
             self.graph.commit(records.state_move(model.facts, observed, uuids), f"observed after step {step.index}")
             model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
             status = "done" if outcome.success else "failed"
-            if not outcome.success:
-                step_props["description"] = f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
-            self.graph.commit(records.status_change(plan_id, props, "running", {step.index: (step_props, status)}),
+            why = "" if outcome.success else f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
+            self.graph.commit(self._status(header, "running", StoredStep(step, status, why)),
                               f"step {step.index} {status}")
             attempt.running = None
-            self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, step=step.index,
+            self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, **_about(step),
                       facts=tuple(sorted(observed)), failure=outcome.failure.describe() if outcome.failure else "",
                       duration_s=execute_s, commit_s=time.perf_counter() - started)
             expected = apply_step(expected, step)
             if not outcome.success or observed != expected:
-                return False, self._mismatch(record, plan_id, props, plan, step.index, model, uuids, expected,
+                return False, self._mismatch(record, plan_id, header, plan, step.index, model, uuids, expected,
                                              observed, f"after {step.signature}")
         final = frozenset(self.world.observe().facts)
         if goal_holds(record.goal, final):
-            self.graph.commit(records.status_change(plan_id, props, "done"), f"{plan_id} done")
+            self.graph.commit(self._status(header, "done"), f"{plan_id} done")
             attempt.outcome = "achieved"
             record.status = "achieved"
             self._say(record, "achieved", "goal achieved: observed in the physics", plan_id=plan_id,
                       facts=tuple(sorted(final)))
             return True, model
-        return False, self._mismatch(record, plan_id, props, plan, len(plan.steps), model, uuids, expected, final,
+        return False, self._mismatch(record, plan_id, header, plan, len(plan.steps), model, uuids, expected, final,
                                      "at the end")
 
-    def _mismatch(self, record, plan_id, props, plan, index, model, uuids, expected, observed, where) -> DomainModel:
+    def _mismatch(self, record, plan_id, header, plan, index, model, uuids, expected, observed, where) -> DomainModel:
         missing = sorted(expected - observed)
         extra = sorted(observed - expected)
         text = (f"observed state differs from what the plan caused {where}: "
                 f"missing {', '.join(map(str, missing)) or 'nothing'}; unexpected {', '.join(map(str, extra)) or 'nothing'}")
         record.attempts[-1].outcome = f"mismatch {where}"
-        self.graph.commit(records.status_change(plan_id, props, "failed"), f"{plan_id} interrupted")
+        self.graph.commit(self._status(header, "failed", description=text), f"{plan_id} interrupted")
         if frozenset(model.facts) != observed:
             self.graph.commit(records.state_move(model.facts, observed, uuids), "observed state")
-        self._say(record, "mismatch", text, plan_id=plan_id, step=index if index < len(plan.steps) else None,
+        about = _about(plan.steps[index]) if index < len(plan.steps) else {}
+        self._say(record, "mismatch", text, plan_id=plan_id, **about,
                   facts=tuple(sorted(observed)))
         self._say(record, "replanning", "planning again from the observed state", plan_id=plan_id)
         return msgspec.structs.replace(model, facts=tuple(sorted(observed)))
@@ -267,16 +269,14 @@ class GoalRunner:
 
     def _mark_abandoned(self, record: GoalRecord) -> None:
         """Nothing stays marked running: the last plan, and the step it was running, are marked failed."""
-        if not record.attempts or not record.attempts[-1].props:
+        if not record.attempts or record.attempts[-1].header is None:
             return
         attempt = record.attempts[-1]
-        props = {**attempt.props, "description": f"goal {record.goal_id}: {record.detail}"[:500]}
-        steps = {}
+        steps = []
         if attempt.running is not None:
-            step = attempt.plan.steps[attempt.running]
-            steps[step.index] = ({**self._step_props(attempt.plan_id, step), "description": record.detail[:500]},
-                                 "failed")
+            steps.append(StoredStep(attempt.plan.steps[attempt.running], "failed", record.detail))
         try:
-            self.graph.commit(records.status_change(attempt.plan_id, props, "failed", steps), "goal failed")
+            self.graph.commit(self._status(attempt.header, "failed", *steps, description=record.detail),
+                              "goal failed")
         except LogosError:
             log.exception("could not mark plan %s failed", attempt.plan_id)

@@ -8,7 +8,7 @@ import threading
 from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 
-from logos_shared.domain import DomainModel, Goal
+from logos_shared.domain import DomainModel
 from logos_shared.errors import BadRequest, InvalidChange, NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, ValidationReport
@@ -16,15 +16,18 @@ from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import sophia as msg
 from logos_shared.messages import talos
 from logos_shared.node import Node, run_node
-from logos_shared.plans import Plan, PlanStep
+from logos_shared import records
+from logos_shared.plans import Plan
+from logos_shared.records import PlanHeader
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
-from logos_sophia import records
 from logos_sophia.loop import GoalRecord, GoalRunner
 from logos_sophia import pddl_import
 from logos_sophia.planning import (
+    LimitReached,
     PddlError,
     PlanFound,
     PlanningModelError,
+    Unsolvable,
     build_plan,
     explain_order,
     explain_step,
@@ -125,7 +128,8 @@ class SophiaNode(Node):
         if not isinstance(result, PlanFound):
             return self._no_plan(result)
         plan_id = records.new_id()
-        change = records.plan_change(plan_id, result.plan, req.goal, model, uuids, scope=req.scope)
+        change = records.plan_change(PlanHeader.new(plan_id, result.plan, req.goal), result.plan, model, uuids,
+                                     scope=req.scope)
         reply = self.graph.submit(change, f"plan {plan_id}")
         if isinstance(reply, hcg.Rejected):
             return msg.PlanReady(plan_id=plan_id, plan=result.plan, status="rejected",
@@ -135,10 +139,12 @@ class SophiaNode(Node):
                              validation=ValidationReport(conforms=True))
 
     @staticmethod
-    def _no_plan(result) -> msg.NoPlan:
-        if hasattr(result, "reason"):
-            return msg.NoPlan(kind="unsolvable", reason=result.reason, unreachable=result.unreachable)
-        return msg.NoPlan(kind="limit_reached", reason=f"the search reached its {result.which} limit")
+    def _no_plan(result: Unsolvable | LimitReached) -> msg.NoPlan:
+        match result:
+            case Unsolvable(reason=reason, unreachable=unreachable):
+                return msg.NoPlan(kind="unsolvable", reason=reason, unreachable=unreachable)
+            case LimitReached(which=which):
+                return msg.NoPlan(kind="limit_reached", reason=f"the search reached its {which} limit")
 
     def plan_pddl(self, req: msg.PlanPddl) -> msg.PddlPlan | msg.NoPlan:
         """Import the problem into the HCG, read its domain model back from the HCG, plan, write the plan."""
@@ -199,15 +205,12 @@ class SophiaNode(Node):
     def _recording_for(self, goal_id: str) -> GoalRecording | None:
         try:
             reply = self.bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
+            entities = records.entities(reply.nodes, reply.rels)
         except Exception:
             log.exception("no entity geometry for the recording")
             return None
-        sizes, colours = {}, {}
-        for n in reply.nodes:
-            p = n.properties
-            if "Entity" in n.labels and all(k in p for k in ("size_x", "size_y", "size_z")):
-                sizes[str(p["name"])] = (float(p["size_x"]), float(p["size_y"]), float(p["size_z"]))
-                colours[str(p["name"])] = str(p.get("colour", ""))
+        sizes = {e.name: e.size for e in entities if None not in e.size}
+        colours = {e.name: e.colour or "" for e in entities if None not in e.size}
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S")
         path = self.config.home_path / "recordings" / f"goal-{stamp}-{goal_id[:8]}.rrd"
         return GoalRecording(path, goal_id, sizes, colours)
@@ -217,13 +220,13 @@ class SophiaNode(Node):
         if record is not None:
             return msg.GoalReport(goal_id=record.goal_id, status=record.status,
                                   plans=tuple(a.plan_id for a in record.attempts), detail=record.detail)
-        plans = [n for n in self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes
-                 if str(n.properties.get("description", "")).startswith(f"goal {req.goal_id}")]
+        plans = [p for p in records.plan_headers(self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes)
+                 if p.goal_id == req.goal_id]
         if not plans:
             raise NotFound(f"no goal {req.goal_id}", goal_id=req.goal_id)
         newest = plans[0]
-        return msg.GoalReport(goal_id=req.goal_id, status=str(newest.properties.get("status")),
-                              plans=tuple(p.uuid for p in plans), detail=str(newest.properties.get("description")))
+        return msg.GoalReport(goal_id=req.goal_id, status=newest.status,
+                              plans=tuple(p.plan_id for p in plans), detail=newest.description)
 
     # explaining --------------------------------------------------------------------------------
     def _plan(self, plan_id: str) -> Plan:
@@ -235,26 +238,9 @@ class SophiaNode(Node):
     def _load_plan(self, plan_id: str) -> Plan:
         """Rebuild a plan from the HCG: its steps with their states; causal links are recomputed."""
         reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
-        by_uuid = {n.uuid: n for n in reply.nodes}
-        plan_node = by_uuid[plan_id]
-        effects: dict[str, dict[str, list[Fact]]] = {}
-        for rel in reply.rels:
-            if rel.type in ("REQUIRES", "CAUSES", "DELETES") and rel.end in by_uuid:
-                state = by_uuid[rel.end].properties
-                effects.setdefault(rel.start, {}).setdefault(rel.type, []).append(
-                    Fact(str(state["predicate"]), tuple(str(a) for a in state["args"])))
-        steps = []
-        for n in by_uuid.values():
-            if "PlanStep" in n.labels:
-                e = effects.get(n.uuid, {})
-                steps.append(PlanStep(index=int(n.properties["index"]), schema=str(n.properties["action"]),
-                                      args=tuple(str(a) for a in n.properties["args"]),
-                                      requires=tuple(sorted(e.get("REQUIRES", []))),
-                                      causes=tuple(sorted(e.get("CAUSES", []))),
-                                      deletes=tuple(sorted(e.get("DELETES", [])))))
-        steps.sort(key=lambda s: s.index)
-        goal = Goal(facts=tuple(Fact.parse(g) for g in plan_node.properties.get("goal", [])
-                                if not str(g).startswith("not ")))
+        stored = records.stored_plan(plan_id, reply.nodes, reply.rels)
+        steps = [s.step for s in stored.steps]
+        goal = stored.header.goal
         produced: set[Fact] = set()
         init: set[Fact] = set()
         for step in steps:

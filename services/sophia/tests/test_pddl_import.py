@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from logos_hcg_store.model import build_domain_model
+from logos_shared.records import domain_model
 from logos_shared.graph import NodeRecord
 from logos_sophia import pddl_import
 from logos_sophia.planning import PddlUnsupported, pddl
@@ -30,7 +30,7 @@ def test_import_conforms_and_round_trips(domain, problem):
     report = ShapeValidator().validate(change)
     assert report.conforms, report.violations[:3]
     assert all(n.properties.get("scope") == scope for n in change.upsert_nodes)
-    back = build_domain_model(list(change.upsert_nodes), list(change.upsert_rels), name=model.name)
+    back = domain_model(change.upsert_nodes, change.upsert_rels, name=model.name)
     assert sorted(back.facts) == sorted(model.facts)
     assert {e.name: e.type for e in back.entities}.items() >= {e.name: e.type for e in model.entities}.items()
     theirs = {s.name: _schema_key(s) for s in model.schemas}

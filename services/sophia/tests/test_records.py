@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import pytest
 
-from logos_hcg_store.model import build_domain_model
 from logos_shared.domain import Goal
 from logos_shared.facts import Fact
 from logos_shared.graph import Neighbourhood
-from logos_shared.ontology import default_domain_path, load_domain, state_uuid
-from logos_sophia import records
+from logos_shared import records
+from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.records import PlanHeader, state_uuid
 from logos_sophia.loop import backward_chain
 from logos_sophia.planning import PlanFound, solve
 from logos_validator.engine import ShapeValidator
@@ -20,9 +20,8 @@ GOAL = Goal(facts=(Fact("in", ("red_block", "target_bin")),))
 @pytest.fixture(scope="module")
 def domain():
     change = load_domain(default_domain_path())
-    model = build_domain_model(list(change.upsert_nodes), list(change.upsert_rels))
-    uuids = {str(n.properties["name"]): n.uuid for n in change.upsert_nodes
-             if "Entity" in n.labels or "ProcessSchema" in n.labels}
+    model = records.domain_model(change.upsert_nodes, change.upsert_rels)
+    uuids = records.domain_uuids(change.upsert_nodes)
     return change, model, uuids
 
 
@@ -37,7 +36,7 @@ def plan(domain):
 def test_plan_records_conform_and_precedes_is_the_reduced_order(domain, plan):
     change, model, uuids = domain
     plan_id = records.new_id()
-    records_ = records.plan_change(plan_id, plan, GOAL, model, uuids)
+    records_ = records.plan_change(PlanHeader.new(plan_id, plan, GOAL), plan, model, uuids)
     report = ShapeValidator().validate(records_, Neighbourhood(nodes=change.upsert_nodes, rels=change.upsert_rels))
     assert report.conforms, report.violations
     index = {records.step_uuid(plan_id, s.index): s.index for s in plan.steps}
@@ -49,7 +48,7 @@ def test_plan_records_conform_and_precedes_is_the_reduced_order(domain, plan):
 
 def test_plan_records_never_reset_a_current_state(domain, plan):
     _, model, uuids = domain
-    records_ = records.plan_change(records.new_id(), plan, GOAL, model, uuids)
+    records_ = records.plan_change(PlanHeader.new(records.new_id(), plan, GOAL), plan, model, uuids)
     flags = {r.end: r.properties["current"] for r in records_.upsert_rels if r.type == "HAS_STATE"}
     for fact in model.facts:
         assert state_uuid(fact) not in flags
@@ -66,7 +65,7 @@ def test_state_move_flips_current(domain):
         (uuids["gripper"], state_uuid(after[0])): True,
         (uuids["red_block"], state_uuid(before[0])): False,
     }
-    with pytest.raises(ValueError, match="no entity unicorn"):
+    with pytest.raises(records.InvalidRecord, match="unicorn.*no entity of that name owns the state"):
         records.state_move([], [Fact("on", ("unicorn", "table"))], uuids)
 
 

@@ -16,10 +16,13 @@ from __future__ import annotations
 import itertools
 import logging
 import os
+import signal
 import sys
 import threading
 from datetime import datetime, timezone
 from typing import TYPE_CHECKING
+
+import msgspec
 
 from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
@@ -55,12 +58,15 @@ class TalosNode(Node):
         self._recorder: Recorder | None = None
         self._recordings = self.config.home_path / "recordings"
         self.world = World(default_scene())
+        self._armed: msg.Disturb | None = None
+        self._stopping = False
         self.serve(msg.EXECUTE, self._execute)
         self.serve(msg.SIMULATE, self._simulate)
         self.serve(msg.OBSERVE, self._observe)
         self.serve(msg.RESET, self._reset)
         self.serve(msg.LOAD_SCENE, self._load_scene)
         self.serve(msg.PUSH, self._push)
+        self.serve(msg.DISTURB, self._disturb)
 
     def on_cleanup(self) -> None:
         lock = getattr(self, "_lock", None)
@@ -118,18 +124,61 @@ class TalosNode(Node):
 
     # ---------------------------------------------------------------------------- handlers
 
+    def _up(self) -> None:
+        """Refuse work once an armed ``stop`` disturbance has fired."""
+        if self._stopping:
+            raise Unavailable("talos is going down (a scenario disturbance stopped it)", service=msg.SERVICE)
+
     def _execute(self, req: msg.Execute) -> msg.Executed:
         with self._lock:
+            self._up()
             recorder = self._recording()
             outcome = self.world.execute(req.step, recorder=recorder)
+            armed = self._armed
+            if armed is not None and armed.after.matches(req.step):
+                self._armed = None
+                outcome = self._fire(armed, outcome, recorder)
             self._flush(recorder)
             # published under the lock, so events come in the order the steps ran
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
                 state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
         return msg.Executed(outcome=outcome)
 
+    def _fire(self, armed: msg.Disturb, outcome, recorder):
+        """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
+        if armed.stop:
+            log.info("stopping after %s, as a scenario disturbance asked", outcome.step)
+            self._stopping = True
+            threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGTERM)).start()
+            return outcome
+        push = armed.push
+        state = self.world.apply_push(push.body, force=push.force, displacement=push.displacement,
+                                      duration_s=push.duration_s, max_force=push.max_force,
+                                      settle_s=push.settle_s, recorder=recorder)
+        self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
+        return msgspec.structs.replace(outcome, observed=state)
+
+    def _disturb(self, req: msg.Disturb) -> msg.Armed:
+        if req.push is not None and req.stop:
+            raise BadRequest("give at most one of push and stop", path="$.push")
+        armed = req.push is not None or req.stop
+        with self._lock:
+            self._up()
+            if req.push is not None:
+                self._check_push(req.push)
+            self._armed = req if armed else None
+        return msg.Armed(after=req.after, armed=armed)
+
+    def _check_push(self, push: msg.Push) -> None:
+        if (push.force is None) == (push.displacement is None):
+            raise BadRequest("give exactly one of displacement or force", path="$.displacement")
+        if push.body not in self.world.layout.blocks:
+            raise NotFound(f"{push.body!r} is not a block of the scene; blocks: "
+                           f"{', '.join(b.name for b in self.world.scene.blocks)}", name=push.body)
+
     def _simulate(self, req: msg.Simulate) -> msg.Simulated:
         with self._lock:
+            self._up()
             recorder = self._recording()
             rollout_id = req.rollout_id or f"r{next(self._rollouts)}"
             result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id)
@@ -143,6 +192,7 @@ class TalosNode(Node):
 
     def _observe(self, _: msg.Observe) -> msg.Observation:
         with self._lock:
+            self._up()
             return msg.Observation(state=self.world.observe())
 
     def _reset(self, _: msg.Reset) -> msg.Observation:
@@ -187,12 +237,9 @@ class TalosNode(Node):
         return built.scene, built.ignored
 
     def _push(self, req: msg.Push) -> msg.Observation:
-        if (req.force is None) == (req.displacement is None):
-            raise BadRequest("give exactly one of displacement or force", path="$.displacement")
         with self._lock:
-            if req.body not in self.world.layout.blocks:
-                raise NotFound(f"{req.body!r} is not a block of the scene; blocks: "
-                               f"{', '.join(b.name for b in self.world.scene.blocks)}", name=req.body)
+            self._up()
+            self._check_push(req)
             recorder = self._recording()
             state = self.world.apply_push(req.body, force=req.force, displacement=req.displacement,
                                           duration_s=req.duration_s, max_force=req.max_force,

@@ -27,15 +27,16 @@ z up; ``size_*`` are full extents; ``friction`` is the sliding coefficient.
 
 from __future__ import annotations
 
-import math
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from typing import NamedTuple
 
 import msgspec
 
 from logos_shared.errors import BadRequest
 from logos_shared.graph import NodeRecord, RelRecord
+from logos_shared.records import EntityView, InvalidRecord, entities
+from logos_shared.records.entities import AXES
 from logos_shared.world import (
     ELSEWHERE,
     HOME,
@@ -86,7 +87,6 @@ for _name in [n for n in COLOURS if "grey" in n]:
 
 _HEX = re.compile(r"^#([0-9a-fA-F]{6})$")
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_AXES = "xyz"
 
 
 class InvalidEntity(BadRequest):
@@ -105,50 +105,43 @@ class GraphScene(NamedTuple):
 
 
 class _Entity:
-    """One Entity node's name and properties, with typed, checked accessors."""
+    """One entity's typed view, with the checks a body of the scene needs."""
 
-    def __init__(self, node: NodeRecord) -> None:
-        self.props: Mapping[str, object] = node.properties
-        name = self.props.get("name")
-        if not isinstance(name, str) or not name:
-            raise InvalidEntity(node.uuid, "name", "missing: an entity needs a name")
-        if not _NAME.match(name):
-            raise InvalidEntity(name, "name", "must be a letter or _ followed by letters, digits or _")
-        self.name = name
+    def __init__(self, view: EntityView) -> None:
+        if not _NAME.match(view.name):
+            raise InvalidEntity(view.name, "name", "must be a letter or _ followed by letters, digits or _")
+        self.view = view
+        self.name = view.name
 
-    def number(self, prop: str, default: float | None = None, *, positive: bool = False,
-               non_negative: bool = False) -> float:
-        raw = self.props.get(prop)
-        if raw is None:
+    def check(self, prop: str, value: float | None, default: float | None = None, *, positive: bool = False,
+              non_negative: bool = False) -> float:
+        if value is None:
             if default is None:
                 raise InvalidEntity(self.name, prop, "missing")
             return default
-        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
-            raise InvalidEntity(self.name, prop, f"must be a number, not {raw!r}")
-        value = float(raw)
-        if not math.isfinite(value):
-            raise InvalidEntity(self.name, prop, f"must be finite, not {raw!r}")
         if positive and value <= 0:
-            raise InvalidEntity(self.name, prop, f"must be positive, not {raw!r}")
+            raise InvalidEntity(self.name, prop, f"must be positive, not {value!r}")
         if non_negative and value < 0:
-            raise InvalidEntity(self.name, prop, f"must not be negative, not {raw!r}")
+            raise InvalidEntity(self.name, prop, f"must not be negative, not {value!r}")
         return value
 
     def vector(self, stem: str, default: tuple[float | None, float | None, float | None], *,
                positive: bool = False) -> tuple[float, float, float]:
-        """``<stem>_x``, ``_y``, ``_z``; a None default makes that axis required."""
-        x, y, z = (self.number(f"{stem}_{a}", d, positive=positive) for a, d in zip(_AXES, default))
+        """The entity's ``position`` or ``size``; a None default makes that axis required."""
+        values = {"position": self.view.position, "size": self.view.size}[stem]
+        x, y, z = (self.check(f"{stem}_{a}", v, d, positive=positive) for a, v, d in zip(AXES, values, default))
         return (x, y, z)
 
-    def has(self, prop: str) -> bool:
-        return self.props.get(prop) is not None
+    def has_position(self) -> bool:
+        return any(v is not None for v in self.view.position)
+
+    def mass(self, default: float) -> float:
+        return self.check("mass", self.view.mass, default, positive=True)
 
     def colour(self, default: Rgba) -> Rgba:
-        raw = self.props.get("colour")
+        raw = self.view.colour
         if raw is None:
             return default
-        if not isinstance(raw, str):
-            raise InvalidEntity(self.name, "colour", f"must be a colour name, not {raw!r}")
         key = raw.strip().lower().replace(" ", "_").replace("-", "_")
         if key in COLOURS:
             return COLOURS[key]
@@ -161,58 +154,35 @@ class _Entity:
                             f"unknown colour {raw!r}; known: {', '.join(sorted(COLOURS))} or #rrggbb")
 
     def friction(self, default: tuple[float, float, float]) -> tuple[float, float, float]:
-        if not self.has("friction"):
+        if self.view.friction is None:
             return default
-        return (self.number("friction", non_negative=True), default[1], default[2])
+        return (self.check("friction", self.view.friction, non_negative=True), default[1], default[2])
 
 
-def _types(nodes: Iterable[NodeRecord],
-           rels: Iterable[RelRecord]) -> tuple[dict[str, NodeRecord], dict[str, list[str]]]:
-    by_uuid = {n.uuid: n for n in nodes}
-    parents: dict[str, list[str]] = {}
-    for rel in rels:
-        if rel.type == "IS_A":
-            parents.setdefault(rel.start, []).append(rel.end)
-    return by_uuid, parents
-
-
-def _concept_name(node: NodeRecord | None) -> str | None:
-    if node is None or "Concept" not in node.labels:
-        return None
-    name = node.properties.get("name")
-    return name if isinstance(name, str) else None
-
-
-def _kind_of(entity: NodeRecord, by_uuid: dict[str, NodeRecord],
-             parents: dict[str, list[str]]) -> tuple[str | None, tuple[str, ...]]:
-    """(kind, direct Concept names): the kind of the nearest known Concept up the IS_A links."""
-    direct = tuple(n for n in (_concept_name(by_uuid.get(u)) for u in parents.get(entity.uuid, ())) if n)
-    seen = {entity.uuid}
-    level = [entity.uuid]
-    while level:
-        nxt = [p for u in level for p in parents.get(u, ()) if p not in seen]
-        seen.update(nxt)
-        kinds = {KINDS[n] for n in (_concept_name(by_uuid.get(u)) for u in nxt) if n in KINDS}
+def _kind_of(entity: EntityView) -> str | None:
+    """The kind of the nearest known Concept up the entity's IS_A ancestry."""
+    for level in entity.ancestry:
+        kinds = {KINDS[n] for n in level if n in KINDS}
         if len(kinds) > 1:
-            name = entity.properties.get("name", entity.uuid)
-            raise InvalidEntity(str(name), "IS_A", f"is of several kinds at once: {', '.join(sorted(kinds))}")
+            raise InvalidEntity(entity.name, "IS_A", f"is of several kinds at once: {', '.join(sorted(kinds))}")
         if kinds:
-            return kinds.pop(), direct
-        level = nxt
-    return None, direct
+            return kinds.pop()
+    return None
 
 
 def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> GraphScene:
     """The scene of the Entity nodes among ``nodes`` (typed by ``rels``' IS_A links), and what was left out."""
-    by_uuid, parents = _types(nodes, rels)
+    try:
+        views = entities(nodes, rels)
+    except InvalidRecord as exc:
+        raise InvalidEntity(exc.record, exc.property, exc.problem) from exc
     groups: dict[str, list[_Entity]] = {k: [] for k in set(KINDS.values())}
     ignored: list[str] = []
-    for node in sorted(by_uuid.values(), key=lambda n: str(n.properties.get("name", n.uuid))):
-        if "Entity" not in node.labels:
-            continue
-        kind, direct = _kind_of(node, by_uuid, parents)
-        entity = _Entity(node)
+    for view in views:
+        entity = _Entity(view)
+        kind = _kind_of(view)
         if kind is None:
+            direct = view.ancestry[0] if view.ancestry else ()
             why = f"its type {', '.join(direct)} is not simulated" if direct else "it has no type (no IS_A Concept)"
             ignored.append(f"{entity.name}: {why}")
             continue
@@ -294,7 +264,7 @@ def _block(e: _Entity, top: float) -> BlockSpec:
         pose=Pose(e.vector("position", (None, None, top + size[2] / 2))),
         size=size,
         rgba=e.colour(d.rgba),
-        mass=e.number("mass", d.mass, positive=True),
+        mass=e.mass(d.mass),
         friction=e.friction(d.friction),
     )
 
@@ -318,7 +288,7 @@ def _obstacle(e: _Entity, top: float) -> ObstacleSpec:
 def _gripper(e: _Entity, home: tuple[float, float, float] | None) -> GripperSpec:
     d = GripperSpec()
     if home is None:
-        home = e.vector("position", d.home) if any(e.has(f"position_{a}") for a in _AXES) else d.home
+        home = e.vector("position", d.home) if e.has_position() else d.home
     return GripperSpec(name=e.name, home=home, finger_friction=e.friction(d.finger_friction))
 
 

@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 import pytest
 
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
-from logos_shared.ontology import default_domain_path, fact_properties, load_domain
+from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.records import fact_properties
 from logos_shared.facts import Fact
 from logos_validator import ShapeValidator
 

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from logos_shared.facts import Fact
-from logos_shared.ontology import default_domain_path, load_domain, state_fact
+from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.records import fact_of
 
 
 def test_domain_conforms(validator):
@@ -52,7 +53,7 @@ def test_taxonomy(domain):
 
 def test_initial_state(domain):
     by_uuid = {n.uuid: n for n in domain.change.upsert_nodes}
-    current = {state_fact(by_uuid[r.end]) for r in domain.change.upsert_rels
+    current = {fact_of(by_uuid[r.end]) for r in domain.change.upsert_rels
                if r.type == "HAS_STATE" and r.properties.get("current")}
     assert current == {Fact.parse(t) for t in (
         "arm_at(gripper, home)", "gripper_empty(gripper)", "on(red_block, table)", "on(blue_block, table)",
@@ -67,7 +68,7 @@ def _schema(domain, name):
         if r.start != s:
             continue
         if r.type in out:
-            out[r.type].add(state_fact(by_uuid[r.end]))
+            out[r.type].add(fact_of(by_uuid[r.end]))
         elif r.type == "HAS_PARAMETER":
             p = by_uuid[r.end]
             ptype = next(by_uuid[x.end].properties["name"] for x in domain.change.upsert_rels

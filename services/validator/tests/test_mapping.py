@@ -14,13 +14,12 @@ from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord, ValidationReport, Violation
 from logos_shared.ontology import (
     LOGOS,
-    fact_properties,
     iri_uuid,
     node_iri,
     rdf_to_records,
     records_to_rdf,
-    state_fact,
 )
+from logos_shared.records import fact_of, fact_properties
 
 
 def uid() -> str:
@@ -79,7 +78,7 @@ def test_lists_are_rdf_collections_in_order():
     assert [str(x) for x in Collection(g, head)] == ["?b", "?s"]
     nodes, _ = rdf_to_records(g)
     assert nodes[0].properties["args"] == ["?b", "?s"]
-    assert state_fact(nodes[0]) == Fact("on", ("?b", "?s"))
+    assert fact_of(nodes[0]) == Fact("on", ("?b", "?s"))
 
 
 def test_literal_datatypes():
@@ -115,7 +114,7 @@ def test_fact_helpers():
     fact = Fact("in", ("red_block", "target_bin"))
     props = fact_properties(fact)
     assert props == {"name": "in(red_block, target_bin)", "predicate": "in", "args": ["red_block", "target_bin"]}
-    assert state_fact(NodeRecord(uid(), ("State",), props)) == fact
+    assert fact_of(NodeRecord(uid(), ("State",), props)) == fact
 
 
 # ------------------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ import uuid as uuid_mod
 
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
-from logos_shared.ontology import fact_properties
+from logos_shared.records import fact_properties
 from logos_validator import apply_change
 
 

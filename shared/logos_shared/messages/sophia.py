@@ -68,7 +68,7 @@ class Achieve(Message, tag="achieve"):
     execute: bool = True
     """False: plan and rehearse only."""
     step_delay_s: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
-    """A pause between executed steps (to watch, or to disturb the world); the monitor observes after it."""
+    """A pause between executed steps, to watch them; the monitor observes after it."""
 
 
 class AchieveAccepted(Message, tag="achieve_accepted"):
@@ -109,9 +109,11 @@ class ExplanationReply(Message, tag="explanation"):
 
 
 Stage = Literal[
-    "received", "state", "chain", "planned", "validated", "imagined", "replanning", "executing",
+    "received", "state", "chain", "planned", "validated", "imagined", "rehearsed", "replanning", "executing",
     "executed", "mismatch", "achieved", "failed", "recorded",
 ]
+"""``imagined``: a rehearsal failed (``step`` and ``failure`` say where and how); ``rehearsed``: the
+whole plan succeeded in rehearsal."""
 
 
 class Progress(Message, tag="progress"):
@@ -122,6 +124,10 @@ class Progress(Message, tag="progress"):
     message: str
     plan_id: str = ""
     step: int | None = None
+    schema: str = ""
+    """The schema of step ``step`` (e.g. ``MoveToPreGrasp``), when the event is about a step."""
+    args: tuple[str, ...] = ()
+    """The arguments of step ``step``, in the schema's parameter order."""
     facts: tuple[Fact, ...] = ()
     failure: str = ""
     duration_s: float = 0.0

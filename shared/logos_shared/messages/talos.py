@@ -93,6 +93,37 @@ class Push(Message, tag="push"):
     settle_s: Seconds = 1.0
 
 
+class AfterStep(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Matches an executed step by its typed fields: its schema (empty: any) and arguments it has."""
+
+    schema: str = ""
+    with_args: tuple[str, ...] = ()
+    """Arguments the step must have (in any position), e.g. ``("red_block",)``."""
+
+    def matches(self, step: Step) -> bool:
+        return (not self.schema or step.schema == self.schema) and set(self.with_args) <= set(step.args)
+
+
+class Disturb(Message, tag="disturb"):
+    """Arm a scenario disturbance that fires once, right after the next executed step that matches
+    ``after`` and before that step's outcome is observed: a `Push` through the physics, or (``stop``)
+    talos going down: it answers that step, refuses every later request and exits.
+
+    Give at most one of ``push`` and ``stop``; neither disarms. A later `Disturb` replaces an armed one.
+    """
+
+    after: AfterStep
+    push: Push | None = None
+    stop: bool = False
+
+
+class Armed(Message, tag="armed"):
+    """The disturbance is armed (``armed`` false: none is)."""
+
+    after: AfterStep
+    armed: bool = True
+
+
 # events ----------------------------------------------------------------------------------------
 class WorldSample(Message, tag="world_sample"):
     """A state of the world: after an executed step or a push, or at the end of an imagined rollout."""
@@ -113,11 +144,12 @@ OBSERVE = Endpoint(SERVICE, "observe", Observe, Observation)
 RESET = Endpoint(SERVICE, "reset", Reset, Observation)
 LOAD_SCENE = Endpoint(SERVICE, "load_scene", LoadScene, Observation)
 PUSH = Endpoint(SERVICE, "push", Push, Observation)
+DISTURB = Endpoint(SERVICE, "disturb", Disturb, Armed)
 
 WORLD_STATES = Topic("world/states", WorldSample)
 
-Request = Execute | Simulate | Observe | Reset | LoadScene | Push
-Reply = Executed | Simulated | Observation
+Request = Execute | Simulate | Observe | Reset | LoadScene | Push | Disturb
+Reply = Executed | Simulated | Observation | Armed
 
-ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH)
+ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH, DISTURB)
 TOPICS = (WORLD_STATES,)

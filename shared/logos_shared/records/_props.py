@@ -36,11 +36,16 @@ class Props:
     def has(self, prop: str) -> bool:
         return self.raw.get(prop) is not None
 
-    def text(self, prop: str, default: str | None = None) -> str:
+    def _given(self, prop: str, required: bool) -> PropertyValue | None:
+        """The raw value; None when absent, which only an optional property may be."""
         value = self.raw.get(prop)
+        if value is None and required:
+            raise self.fail(prop, "missing")
+        return value
+
+    def text(self, prop: str, default: str | None = None) -> str:
+        value = self._given(prop, default is None)
         if value is None:
-            if default is None:
-                raise self.fail(prop, "missing")
             return default
         if not isinstance(value, str):
             raise self.fail(prop, f"must be text, not {value!r}")
@@ -50,10 +55,8 @@ class Props:
         return self.text(prop) if self.has(prop) else None
 
     def number(self, prop: str, default: float | None = None) -> float:
-        value = self.raw.get(prop)
+        value = self._given(prop, default is None)
         if value is None:
-            if default is None:
-                raise self.fail(prop, "missing")
             return default
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(prop, f"must be a number, not {value!r}")
@@ -65,10 +68,8 @@ class Props:
         return self.number(prop) if self.has(prop) else None
 
     def integer(self, prop: str, default: int | None = None) -> int:
-        value = self.raw.get(prop)
+        value = self._given(prop, default is None)
         if value is None:
-            if default is None:
-                raise self.fail(prop, "missing")
             return default
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(prop, f"must be an integer, not {value!r}")
