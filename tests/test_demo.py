@@ -220,7 +220,7 @@ def test_logos_goal_asks_declines_and_says_what_is_missing(running):
 
 
 def test_logos_plan_pddl_imports_plans_and_exports(running, tmp_path, stack_config):
-    suite = Path(__file__).resolve().parents[1] / "data" / "pddl" / "blocks"
+    suite = Path(__file__).resolve().parent / "data" / "pddl" / "blocks"
     plan_file = tmp_path / "plan.ipc"
     args = ("plan", "--pddl", str(suite / "domain.pddl"), str(suite / "probBLOCKS-4-0.pddl"), "--out", str(plan_file))
     result = logos(running, *args)
