@@ -48,9 +48,8 @@ class GoalFollower:
         if self._sub is not None:
             self._sub.close()
 
-    def achieve(self, goal: Goal, request: str = "", execute: bool = True, step_delay_s: float = 0.0) -> str:
-        reply = self.bus.call(sophia.ACHIEVE, sophia.Achieve(goal=goal, request=request, execute=execute,
-                                                             step_delay_s=step_delay_s))
+    def achieve(self, goal: Goal, request: str = "", execute: bool = True) -> str:
+        reply = self.bus.call(sophia.ACHIEVE, sophia.Achieve(goal=goal, request=request, execute=execute))
         self.goal_id = reply.goal_id
         return reply.goal_id
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 
+from logos_shared import records
 from logos_shared.errors import LogosError, Unavailable
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hmsg
@@ -74,11 +75,11 @@ class HermesNode(Node):
     def _fetch_concepts(self, entities: hmsg.Subgraph) -> None:
         """Every Concept with its synonyms (GET_ENTITIES has only those above some entity: a Cup that no
         entity is would be missing, and "mug" would not be known as a Cup)."""
-        concepts = [n for n in entities.nodes if "Concept" in n.labels]
-        has_parent = {r.start for r in entities.rels if r.type == "IS_A"}
+        taxonomy = records.Taxonomy(entities.nodes, entities.rels)
+        roots = [c for c in records.concepts(entities.nodes, entities.rels) if not taxonomy.direct(c.uuid)]
         found: dict[str, NodeRecord] = {}
         rels: list[RelRecord] = []
-        for root in [c for c in concepts if c.uuid not in has_parent]:
+        for root in roots:
             hood = self.bus.call(hmsg.GET_NEIGHBOURHOOD, hmsg.GetNeighbourhood(uuid=root.uuid, depth=4), timeout=10.0)
             found.update({n.uuid: n for n in hood.nodes if "Concept" in n.labels})
             rels += [r for r in hood.rels if r.type == "IS_A"]

@@ -101,12 +101,11 @@ class GoalRunner:
     """Achieves one goal: every stage is published as a `Progress` event and recorded in the HCG."""
 
     def __init__(self, graph: GraphPort, world: WorldPort, publish: Callable[[Progress], None],
-                 time_limit_s: float = 10.0, step_delay_s: float = 0.0) -> None:
+                 time_limit_s: float = 10.0) -> None:
         self.graph = graph
         self.world = world
         self.publish = publish
         self.time_limit_s = time_limit_s
-        self.step_delay_s = step_delay_s
 
     def _say(self, record: GoalRecord, stage: str, message: str, **extra) -> None:
         self.publish(Progress(goal_id=record.goal_id, stage=stage, message=message, **extra))
@@ -201,8 +200,6 @@ class GoalRunner:
         self.graph.commit(self._status(header, "running"), f"executing {plan_id}")
         expected = frozenset(model.facts)
         for step in plan.steps:
-            if step.index and self.step_delay_s:
-                time.sleep(self.step_delay_s)
             if step.index:
                 observed = frozenset(self.world.observe().facts)
                 if observed != expected:

@@ -184,7 +184,7 @@ class SophiaNode(Node):
                 recording.progress(event)
             self.bus.publish(msg.PROGRESS, event)
 
-        runner = GoalRunner(self.graph, BusWorld(self, recording), publish, step_delay_s=req.step_delay_s)
+        runner = GoalRunner(self.graph, BusWorld(self, recording), publish)
         try:
             runner.run(record, execute=req.execute)
         except Exception as exc:  # the goal fails; the service keeps serving

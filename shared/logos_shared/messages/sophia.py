@@ -67,8 +67,6 @@ class Achieve(Message, tag="achieve"):
     """The user's words, when the goal came from language."""
     execute: bool = True
     """False: plan and rehearse only."""
-    step_delay_s: Annotated[float, msgspec.Meta(ge=0, le=30)] = 0.0
-    """A pause between executed steps, to watch them; the monitor observes after it."""
 
 
 class AchieveAccepted(Message, tag="achieve_accepted"):
