@@ -6,7 +6,6 @@ import os
 import socket
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -14,6 +13,7 @@ import pytest
 from logos_apollo.supervisor import Component, start_neo4j, start_router, stop_pid
 from logos_shared.bus import Bus
 from logos_shared.config import Config, load_config
+from support.waiting import wait_until
 
 TESTS = Path(__file__).resolve().parent
 
@@ -94,11 +94,8 @@ class ServiceProcess:
 
 def _wait_present(config, service: str, proc: "ServiceProcess", timeout: float = 90.0) -> None:
     with Bus(config.bus) as probe:
-        deadline = time.monotonic() + timeout
-        while not probe.alive(service):
-            assert proc.proc.poll() is None, f"{service} exited:\n{proc.log.read_text()}"
-            assert time.monotonic() < deadline, f"{service} not present after {timeout} s"
-            time.sleep(0.05)
+        wait_until(lambda: probe.alive(service), timeout, f"{service} present",
+                   abort=lambda: proc.proc.poll() is not None and f"{service} exited:\n{proc.log.read_text()}")
 
 
 @pytest.fixture(scope="session")

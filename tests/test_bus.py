@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import threading
-import time
 
 import pytest
 from support.echo_node import ECHO, ECHOED, EchoReply, EchoRequest
+from support.waiting import wait_subscribed, wait_until
 
 from logos_shared.errors import BadRequest, InternalError, NoSuchService, NotFound, Timeout, VersionMismatch
 from logos_shared.messages.base import Endpoint, Message
@@ -79,19 +79,20 @@ def test_other_schema_version_is_refused(bus, echo):
         raise_error(error)
 
 
-def test_missing_service_fails_fast(bus):
-    started = time.monotonic()
+def test_missing_service_is_named_not_timed_out(bus):
+    """A call to nobody is `NoSuchService`, not a `Timeout` (how fast: scripts/bench/bus.py)."""
     with pytest.raises(NoSuchService) as info:
-        bus.call(Endpoint("nobody", "echo", EchoRequest, EchoReply), EchoRequest(text="?"), timeout=5)
-    assert time.monotonic() - started < 1.5
-    assert "no such service" in str(info.value)
+        bus.call(Endpoint("nobody", "echo", EchoRequest, EchoReply), EchoRequest(text="?"), timeout=60)
+    assert "no such service: nobody" in str(info.value)
+    assert info.value.detail == {"service": "nobody"}
 
 
 def test_slow_handler_gives_a_typed_timeout(bus, echo):
-    started = time.monotonic()
-    with pytest.raises(Timeout):
+    """The caller's timeout, not the handler's delay, ends the call (the overshoot: scripts/bench/bus.py)."""
+    with pytest.raises(Timeout) as info:
         bus.call(ECHO, EchoRequest(text="slow", delay_s=2.0), timeout=0.5)
-    assert time.monotonic() - started < 1.9
+    assert info.value.detail == {"service": "echo", "timeout_s": "0.5"}
+    assert bus.call(ECHO, EchoRequest(text="after the slow one"), timeout=5).text == "after the slow one"
 
 
 def test_typed_events_cross_processes(bus, echo):
@@ -104,7 +105,7 @@ def test_typed_events_cross_processes(bus, echo):
             done.set()
 
     with bus.subscribe(ECHOED, on_event):
-        time.sleep(0.2)
+        wait_subscribed(bus.config, ECHOED)
         bus.call(ECHO, EchoRequest(text="tick", publish=3), timeout=5)
         assert done.wait(5)
     assert [(e.seq, e.text) for e in received] == [(0, "tick"), (1, "tick"), (2, "tick")]
@@ -115,9 +116,6 @@ def test_presence_follows_the_process(bus, echo):
     assert len(instances) == 1 and instances[0][1].endswith(str(echo.proc.pid))
     echo.proc.kill()
     echo.proc.wait()
-    deadline = time.monotonic() + 10
-    while bus.alive("echo") and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert not bus.alive("echo")
+    wait_until(lambda: not bus.alive("echo"), 30, "the killed echo's presence gone")
     with pytest.raises(NoSuchService):
         bus.call(ECHO, EchoRequest(text="gone"), timeout=5)

@@ -16,6 +16,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.ontology import default_domain_path, load_domain
+from support.waiting import wait_until
 
 
 def uid() -> str:
@@ -292,16 +293,11 @@ def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):
 
 
 def test_several_validators_can_serve_at_once(config, bus, loaded):
-    import time
-
     from conftest import ServiceProcess
 
     second = ServiceProcess(["-m", "logos_validator.node"], config.home_path / "logs" / "validator-second.log")
     try:
-        deadline = time.monotonic() + 60
-        while len(bus.present("validator")) < 2:
-            assert time.monotonic() < deadline, "the second validator did not appear"
-            time.sleep(0.1)
+        wait_until(lambda: len(bus.present("validator")) >= 2, 60, "a second validator present")
         for i in range(4):
             good = NodeRecord(uid(), ("Concept",), {"name": f"Shared{i}"})
             reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,))), timeout=60)

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import time
-from pathlib import Path
 
 import neo4j
 import pytest
@@ -14,6 +12,8 @@ from logos_apollo.supervisor import is_running, start_neo4j
 from logos_shared.config import load_config
 
 from conftest import free_port
+from support.sockets import LOOPBACK, listening_addresses
+from support.waiting import wait_until
 
 
 @pytest.fixture()
@@ -23,27 +23,9 @@ def private_neo4j(tmp_path, monkeypatch):
     return load_config()
 
 
-LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
-
-
-def listening_addresses(port: int) -> set[str]:
-    """Local addresses (kernel hex form) of the TCP sockets listening on `port`."""
-    found = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for line in Path(table).read_text().splitlines()[1:]:
-            fields = line.split()
-            address, _, port_hex = fields[1].partition(":")
-            if fields[3] == "0A" and int(port_hex, 16) == port:
-                found.add(address)
-    return found
-
-
 def _stop(comp) -> None:
     os.kill(comp.pid, signal.SIGTERM)
-    deadline = time.monotonic() + 60
-    while is_running(comp.pid, comp.marker):
-        assert time.monotonic() < deadline, "neo4j did not stop on SIGTERM"
-        time.sleep(0.2)
+    wait_until(lambda: not is_running(comp.pid, comp.marker), 60, "neo4j stopped on SIGTERM")
 
 
 def test_write_stop_restart_keeps_data(private_neo4j):

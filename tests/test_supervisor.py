@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
-import time
+from pathlib import Path
 
 import pytest
 
 from conftest import free_port
+from support.waiting import wait_until
 
 
 def logos(env: dict[str, str], *args: str, timeout: float = 240) -> subprocess.CompletedProcess:
@@ -59,17 +61,36 @@ def test_up_status_down(user_env):
     assert logos(user_env, "status").returncode == 3
 
 
-def test_a_crashed_service_is_reported(user_env):
+def test_a_crashed_service_is_reported_with_the_end_of_its_log(user_env):
     assert logos(user_env, "up").returncode == 0
-    victim = components(user_env)["validator"]["pid"]
-    os.kill(victim, signal.SIGKILL)
-    time.sleep(0.5)
-    result = logos(user_env, "status")
-    assert result.returncode == 1
-    status = components(user_env)
-    assert status["validator"]["state"] == "crashed"
-    assert "is gone" in status["validator"]["detail"]
+    run = (Path(user_env["LOGOS_HOME"]) / "runs" / "current").resolve()
+    assert re.fullmatch(r"\d{8}T\d{6}", run.name), run
+    victim = components(user_env)["validator"]
+    log = run / "validator.log"
+    assert victim["pid"] and log.is_file()
+    os.kill(victim["pid"], signal.SIGKILL)
+    status = wait_until(lambda: (c := components(user_env))["validator"]["state"] == "crashed" and c, 30,
+                        "status reporting the killed validator")
+    detail = status["validator"]["detail"]
+    assert f"process {victim['pid']} is gone" in detail and str(log) in detail
+    last_lines = log.read_text().splitlines()[-5:]
+    assert last_lines and detail.endswith("\n".join(last_lines))
     assert status["hcg-store"]["state"] == "running"
+    shown = logos({**user_env, "COLUMNS": "400"}, "status")
+    assert shown.returncode == 1 and "crashed" in shown.stdout
+    assert last_lines[-1].strip() in shown.stdout, shown.stdout
+
+
+def test_every_component_logs_into_the_run_folder(user_env):
+    assert logos(user_env, "up").returncode == 0
+    runs = Path(user_env["LOGOS_HOME"]) / "runs"
+    run = (runs / "current").resolve()
+    assert run.parent == runs.resolve()
+    recorded = json.loads((run / "state.json").read_text())["components"]
+    assert {c["name"] for c in recorded} >= {"router", "hcg-store", "validator"}
+    for comp in recorded:
+        assert Path(comp["log"]) == run / f"{comp['name']}.log"
+        assert Path(comp["log"]).stat().st_size > 0, comp["name"]
 
 
 def test_unreachable_neo4j_is_a_clear_startup_error(tmp_path):

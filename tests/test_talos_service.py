@@ -6,11 +6,11 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 
 import msgspec
 import pytest
-from conftest import ServiceProcess
+from conftest import ServiceProcess, _wait_present
+from support.waiting import wait_subscribed
 
 from logos_shared.bus import Bus
 from logos_shared.errors import BadRequest, NotFound, Unavailable
@@ -30,12 +30,7 @@ CALL = 60.0  # seconds: a rollout of the whole plan is a few seconds of CPU on a
 def talos_proc(config, router):
     """One talos process for the module (recording on, as by default)."""
     proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos.log")
-    with Bus(config.bus) as probe:
-        deadline = time.monotonic() + 90
-        while not probe.alive(talos.SERVICE):
-            assert proc.proc.poll() is None, f"talos exited:\n{proc.log.read_text()}"
-            assert time.monotonic() < deadline, "talos not present after 90 s"
-            time.sleep(0.05)
+    _wait_present(config, talos.SERVICE, proc, 90)
     yield proc
     assert proc.stop() == 0, proc.log.read_text()
 
@@ -170,7 +165,7 @@ def test_malformed_payloads_get_a_bad_request_naming_the_field(world):
 def test_world_samples_follow_executed_steps_and_pushes(world):
     got = Collector()
     with world.subscribe(talos.WORLD_STATES, got):
-        time.sleep(0.3)  # let the subscription reach the router
+        wait_subscribed(world.config, talos.WORLD_STATES)
         outcome = execute(world, pick_and_place()[0])
         (sample,) = got.wait(1)
         assert sample.source == "executed" and sample.step == pick_and_place()[0] and sample.success

@@ -3,7 +3,9 @@
 
 Round-trip latency (p50/p99) of a small request/reply and pub/sub throughput of 1 KB events, each
 measured for raw Zenoh (bytes in, bytes out) and for the LOGOS wrapper (msgspec-typed, versioned,
-error-checked) in the same run through the same router. Writes bench-results/bus.json.
+error-checked) in the same run through the same router; and the two failure paths: how long a call to
+a service nobody serves takes to fail (LOGOS: `NoSuchService`; raw: an empty reply set), and how far
+past its timeout a call to a slow handler returns (LOGOS: `Timeout`). Writes bench-results/bus.json.
 """
 
 from __future__ import annotations
@@ -25,9 +27,12 @@ from benchlib import RESULTS, free_port, percentile, write_result
 from logos_apollo.supervisor import start_router, stop_pid
 from logos_shared.bus import Bus, zenoh_config
 from logos_shared.config import load_config
+from logos_shared.errors import NoSuchService, Timeout
 from logos_shared.messages.base import Endpoint, Message, Topic
 
 RAW_KEY = "bench/raw/echo"
+RAW_SLOW_KEY = "bench/raw/slow"
+SLOW_HANDLER_S = 1.0
 RAW_TOPIC = "bench/raw/events"
 
 
@@ -47,6 +52,8 @@ class Blob(Message, tag="blob"):
 
 
 PING = Endpoint("bench", "ping", Ping, Pong)
+SLOW_PING = Endpoint("bench", "slow", Ping, Pong)
+NOBODY = Endpoint("nobody", "ping", Ping, Pong)
 BLOBS = Topic("bench/blobs", Blob)
 END = -1
 
@@ -57,13 +64,20 @@ def serve(kind: str) -> None:
     if kind == "raw":
         session = zenoh.open(zenoh_config(config.bus, "client"))
         queryable = session.declare_queryable(RAW_KEY, lambda q: q.reply(RAW_KEY, q.payload.to_bytes()))
+        slow = session.declare_queryable(RAW_SLOW_KEY, lambda q: (time.sleep(SLOW_HANDLER_S), q.reply(RAW_SLOW_KEY, b"")))
         print("ready", flush=True)
         sys.stdin.read()
+        slow.undeclare()
         queryable.undeclare()
         session.close()
         return
+
+    def slow_pong(req: Ping) -> Pong:
+        time.sleep(SLOW_HANDLER_S)
+        return Pong(seq=req.seq, text=req.text)
+
     with Bus(config.bus) as bus:
-        with bus.serve(PING, lambda req: Pong(seq=req.seq, text=req.text)):
+        with bus.serve(PING, lambda req: Pong(seq=req.seq, text=req.text)), bus.serve(SLOW_PING, slow_pong):
             with bus.declare_presence("bench", "server"):
                 print("ready", flush=True)
                 sys.stdin.read()
@@ -137,6 +151,39 @@ def latency(bus: Bus, kind: str, n: int) -> dict:
             "mean_ms": statistics.fmean(samples) * 1e3}
 
 
+def failure_paths(bus: Bus, kind: str, n: int, timeout: float = 0.25) -> dict:
+    """Time to learn that nobody serves a key, and how far past `timeout` a slow handler's call ends."""
+    server = child("serve", kind)
+    missing, overshoot = [], []
+    try:
+        for i in range(n):
+            t = time.perf_counter()
+            if kind == "raw":
+                assert not list(bus.session.get("bench/raw/nobody", payload=b"?", timeout=5))
+            else:
+                try:
+                    bus.call(NOBODY, Ping(seq=i, text="?"), timeout=5)
+                except NoSuchService:
+                    pass
+            missing.append(time.perf_counter() - t)
+            t = time.perf_counter()
+            if kind == "raw":
+                replies = list(bus.session.get(RAW_SLOW_KEY, payload=b"?", timeout=timeout))
+                assert all(r.ok is None for r in replies)
+            else:
+                try:
+                    bus.call(SLOW_PING, Ping(seq=i, text="?"), timeout=timeout)
+                except Timeout:
+                    pass
+            overshoot.append(time.perf_counter() - t - timeout)
+    finally:
+        server.stdin.close()
+        server.wait(10 + n * SLOW_HANDLER_S)
+    return {"n": n, "missing_p50_ms": percentile(missing, 0.5) * 1e3, "missing_max_ms": max(missing) * 1e3,
+            "timeout_s": timeout, "timeout_overshoot_p50_ms": percentile(overshoot, 0.5) * 1e3,
+            "timeout_overshoot_max_ms": max(overshoot) * 1e3}
+
+
 def throughput(bus: Bus, kind: str, n: int) -> dict:
     counter = child("count", kind)
     time.sleep(0.3)
@@ -165,6 +212,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--calls", type=int, default=5000)
     parser.add_argument("--events", type=int, default=100_000)
+    parser.add_argument("--failures", type=int, default=20, help="calls on each failure path")
     parser.add_argument("--out", default=str(RESULTS / "bus.json"))
     parser.add_argument("--serve", choices=("raw", "typed"), help=argparse.SUPPRESS)
     parser.add_argument("--count", choices=("raw", "typed"), help=argparse.SUPPRESS)
@@ -185,6 +233,7 @@ def main() -> int:
             results = {
                 "latency": {k: latency(bus, k, args.calls) for k in ("raw", "typed")},
                 "throughput": {k: throughput(bus, k, args.events) for k in ("raw", "typed")},
+                "failure_paths": {k: failure_paths(bus, k, args.failures) for k in ("raw", "typed")},
             }
     finally:
         stop_pid(router.pid, router.marker)
@@ -203,6 +252,13 @@ def main() -> int:
     print(f"{'1 KB events received / s':28}{thr['raw']['received_per_s']:14.0f}{thr['typed']['received_per_s']:14.0f}"
           f"{results['overhead']['throughput_ratio']:9.2f}")
     print(f"{'events received of sent':28}{thr['raw']['received']:>14}{thr['typed']['received']:>14}")
+    fail = results["failure_paths"]
+    print(f"{'no such service p50 (ms)':28}{fail['raw']['missing_p50_ms']:14.3f}{fail['typed']['missing_p50_ms']:14.3f}")
+    print(f"{'no such service max (ms)':28}{fail['raw']['missing_max_ms']:14.3f}{fail['typed']['missing_max_ms']:14.3f}")
+    print(f"{'past a 0.25 s timeout p50 (ms)':28}{fail['raw']['timeout_overshoot_p50_ms']:14.3f}"
+          f"{fail['typed']['timeout_overshoot_p50_ms']:14.3f}")
+    print(f"{'past a 0.25 s timeout max (ms)':28}{fail['raw']['timeout_overshoot_max_ms']:14.3f}"
+          f"{fail['typed']['timeout_overshoot_max_ms']:14.3f}")
     write_result(args.out, results)
     return 0
 
