@@ -125,7 +125,8 @@ class GoalRunner:
             self._say(record, "state", "current state read from the HCG", facts=model.facts)
             while len(record.attempts) < MAX_PLANS:
                 started = time.perf_counter()
-                result = solve(model, goal, time_limit=self.time_limit_s, exclude_actions=excluded)
+                result = solve(model, goal, time_limit=self.time_limit_s, exclude_actions=excluded,
+                               quality="small-optimal")
                 plan_s = time.perf_counter() - started
                 if not isinstance(result, PlanFound):
                     reason = getattr(result, "reason", None) or f"search stopped at its {result.which} limit"

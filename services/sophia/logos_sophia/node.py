@@ -119,7 +119,8 @@ class SophiaNode(Node):
     def plan(self, req: msg.PlanGoal) -> msg.PlanReady | msg.NoPlan:
         model, uuids = self.graph.domain(req.scope)
         try:
-            result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions)
+            result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions,
+                           quality="small-optimal")
         except PlanningModelError as exc:
             raise BadRequest(f"the goal does not fit the domain: {exc}") from exc
         if not isinstance(result, PlanFound):

@@ -193,3 +193,32 @@ def test_deterministic(pick_place):
     goal = goal_of("in(red_block, target_bin)", "in(blue_block, target_bin)", "in(green_block, target_bin)")
     runs = {tuple(solve(pick_place, goal).plan.signatures) for _ in range(3)}
     assert len(runs) == 1
+
+
+@pytest.mark.parametrize("blocks", [("blue_block", "red_block", "green_block"), ("green_block", "blue_block", "red_block")])
+def test_small_optimal_plan_takes_no_detour(make_pick_place, blocks):
+    # with another block declared first, the greedy search's first plan visits it on the way
+    model = make_pick_place(blocks)
+    first = solve(model, GOAL_RED, quality="first")
+    assert first.plan.cost == 5.0
+    for quality in ("small-optimal", "optimal"):
+        result = solve(model, GOAL_RED, quality=quality)
+        assert result.plan.signatures == [
+            "MoveToPreGrasp(gripper, home, red_block)",
+            "Grasp(gripper, red_block, table)",
+            "MoveToPlace(gripper, red_block, red_block, target_bin)",
+            "Release(gripper, red_block, target_bin)",
+        ]
+        assert validate(result.plan, model, GOAL_RED).valid
+
+
+def test_optimal_plan_prefers_cheaper_schema(pick_place):
+    # MoveToPlaceViaWaypoint costs 1.5: the optimal search never picks it while MoveToPlace applies
+    result = solve(pick_place, goal_of("in(red_block, target_bin)", "in(blue_block, target_bin)"), quality="optimal")
+    assert result.plan.cost == 8.0
+    assert "MoveToPlaceViaWaypoint" not in [s.schema for s in result.plan.steps]
+
+
+def test_unknown_quality_is_refused(pick_place):
+    with pytest.raises(ValueError, match="quality"):
+        solve(pick_place, GOAL_RED, quality="best")

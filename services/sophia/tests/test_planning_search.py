@@ -72,3 +72,15 @@ def test_second_phase_with_lookahead_finds_valid_plans(bench_dir, monkeypatch):
                 assert task.pre[o] <= state
                 state = (state - task.dele[o]) | task.add[o]
             assert task.goal <= state
+
+
+def test_optimal_search_solves_sussman_in_six(make_blocks):
+    from logos_shared.domain import Goal
+    from logos_shared.facts import Fact
+    from logos_sophia.planning import solve, validate
+
+    model = make_blocks([["A", "C"], ["B"]])
+    goal = Goal((Fact.parse("on(A, B)"), Fact.parse("on(B, C)")))
+    result = solve(model, goal, quality="optimal")
+    assert len(result.plan.steps) == 6
+    assert validate(result.plan, model, goal).valid

@@ -18,7 +18,14 @@ from logos_sophia.planning.plan import (
     Unsolvable,
     build_plan,
 )
+from logos_sophia.planning.optimal import astar_search
 from logos_sophia.planning.search import greedy_search, shorten
+
+# ``quality="small-optimal"``: tasks up to this many ground actions get an A* search first, for at
+# most this many expansions; beyond either bound the greedy search's first plan is taken
+SMALL_TASK_OPS = 2000
+SMALL_TASK_EXPANSIONS = 20000
+QUALITIES = ("first", "optimal", "small-optimal")
 
 
 def solve(
@@ -30,6 +37,7 @@ def solve(
     exclude_actions: Iterable[object] = (),
     exclude_schemas: Iterable[str] = (),
     shorten_plan: bool = True,
+    quality: str = "first",
 ) -> PlanResult:
     """Plan from the model's current facts to ``goal``.
 
@@ -38,9 +46,17 @@ def solve(
     must not use (signatures like ``"MoveToPlace(gripper, red_block, red_block, target_bin)"``,
     ``(schema, args)`` pairs or plan steps); ``exclude_schemas`` lists schema names to leave out.
 
+    ``quality`` picks the search: ``"first"`` the greedy search's first plan (fast, not
+    necessarily cheapest); ``"optimal"`` A* with an admissible heuristic (a cheapest plan, or a
+    limit); ``"small-optimal"`` a cheapest plan when the task is small enough for A* to settle it
+    quickly (``SMALL_TASK_OPS``, ``SMALL_TASK_EXPANSIONS``), else the first plan. The agent plans
+    its own goals with ``"small-optimal"``.
+
     Returns ``PlanFound``, ``Unsolvable`` (with a reason) or ``LimitReached``; raises
     ``PlanningModelError`` on a malformed model or goal.
     """
+    if quality not in QUALITIES:
+        raise ValueError(f"quality must be one of {', '.join(QUALITIES)}, not {quality!r}")
     t0 = time.perf_counter()
     if not isinstance(goal, Goal):
         goal = Goal(facts=tuple(goal))
@@ -52,7 +68,16 @@ def solve(
         return Unsolvable(task.reason, task.unreachable + task.negated, stats)
     if deadline is not None and t1 > deadline:
         return LimitReached("time", _stats(task, None, t0, t1, t1))
-    outcome = greedy_search(task, deadline=deadline, node_limit=node_limit)
+    outcome = None
+    if quality == "optimal":
+        outcome = astar_search(task, deadline=deadline, node_limit=node_limit)
+    elif quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS:
+        budget = SMALL_TASK_EXPANSIONS if node_limit is None else min(node_limit, SMALL_TASK_EXPANSIONS)
+        outcome = astar_search(task, deadline=deadline, node_limit=budget)
+        if outcome.status == "nodes":
+            outcome = None
+    if outcome is None:
+        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit)
     t2 = time.perf_counter()
     if outcome.status == "exhausted":
         return Unsolvable(
