@@ -45,10 +45,10 @@ def test_parse_typed_domain_with_either_and_constants():
     assert dom.types["car"] == "vehicle" and dom.types["crate"] == "object"
     assert dom.constants == [("depot", "room")]
     drive = dom.actions[0]
-    assert drive.distinct == [("?from", "?to")]
+    assert drive.precondition[0] == "and" and ("not", ("=", "?from", "?to")) in drive.precondition[1]
     load = dom.actions[1]
     assert load.parameters[0] == ("?v", ("car", "van"))
-    assert load.pre_neg == [Fact("busy", ("?v",))]
+    assert ("not", ("atom", "busy", ("?v",))) in load.precondition[1]
 
 
 def test_loads_and_solves_with_negative_preconditions():
@@ -75,7 +75,8 @@ def test_case_insensitive_and_repeated_predicate_parameters():
     model, goal = loads("(define (domain l) (:predicates (in ?obj ?obj) (p)) (:action a :parameters (?x ?y) "
                         ":precondition (p) :effect (in ?x ?y)))", "(define (problem q) (:domain l) (:objects a b) "
                         "(:init (p)) (:goal (in a b)))")
-    assert prob.goal_pos == [Fact("in", ("a", "b"))]
+    assert prob.goal == ("atom", "in", ("a", "b"))
+    assert goal.facts == (Fact("in", ("a", "b")),)
     assert solve(model, goal).plan.signatures == ["a(a, b)"]
 
 
@@ -96,48 +97,87 @@ def test_syntax_errors_carry_line_numbers(text, line, fragment):
         parse_domain(text)
     assert info.value.line == line
     assert fragment in str(info.value)
-    assert str(info.value).startswith(f"line {line}:")
+    assert str(info.value).startswith(f"line {line}, column {info.value.column}:")
+
+
+def test_syntax_error_names_the_column():
+    with pytest.raises(PddlSyntaxError) as info:
+        parse_domain("(define (domain d)\n  (:predicates (p))\n  (:action a :parameters (?x)\n     :bogus (p)))")
+    assert (info.value.line, info.value.column) == (4, 6)
+    with pytest.raises(PddlSyntaxError) as info:
+        parse_problem("(define (problem q) (:domain d)\n (:init (p ?x)) (:goal (p)))")
+    assert (info.value.line, info.value.column) == (2, 9) and "ground" in str(info.value)
+
+
+def test_tokens_follow_the_grammar():
+    from logos_sophia.planning.pddl import tokenize
+
+    assert tokenize("(aircraft?a) ;(ignored)\n(AT?x?y)") == ["(", "aircraft", "?a", ")", "(", "at", "?x", "?y", ")"]
+    toks = tokenize("(a\n  ?Bb)")
+    assert [(t, t.line, t.col) for t in toks] == [("(", 1, 1), ("a", 1, 2), ("?bb", 2, 3), (")", 2, 6)]
+    dom = parse_domain("(define (domain z) (:predicates (aircraft?a)(at?a?c))"
+                       "(:action fly :parameters(?a?c) :precondition(aircraft?a) :effect(at?a?c)))")
+    assert dom.predicates["at"] == [("?a", "object"), ("?c", "object")]
+    assert dom.actions[0].parameters == [("?a", "object"), ("?c", "object")]
 
 
 @pytest.mark.parametrize(
-    "text, construct",
+    "text, construct, at",
     [
-        ("(define (domain d) (:requirements :strips :conditional-effects))", "requirement :conditional-effects"),
-        ("(define (domain d) (:requirements :adl))", "requirement :adl"),
-        ("(define (domain d) (:requirements :fluents))", "requirement :fluents"),
-        ("(define (domain d) (:requirements :durative-actions))", "requirement :durative-actions"),
-        ("(define (domain d) (:requirements :derived-predicates))", "requirement :derived-predicates"),
-        ("(define (domain d) (:requirements :disjunctive-preconditions))", "requirement :disjunctive-preconditions"),
-        ("(define (domain d) (:requirements :universal-preconditions))", "requirement :universal-preconditions"),
-        ("(define (domain d) (:predicates (p) (q)) (:action a :parameters () :precondition (p) "
-         ":effect (when (p) (q))))", "'when'"),
-        ("(define (domain d) (:predicates (p ?x)) (:action a :parameters () :precondition (forall (?x) (p ?x)) "
-         ":effect (p ?x)))", "'forall'"),
-        ("(define (domain d) (:predicates (p) (q)) (:action a :parameters () :precondition (or (p) (q)) "
-         ":effect (q)))", "'or'"),
-        ("(define (domain d) (:predicates (p ?x)) (:action a :parameters () :precondition (exists (?x) (p ?x)) "
-         ":effect (p a)))", "'exists'"),
-        ("(define (domain d) (:functions (fuel)) )", "section :functions"),
-        ("(define (domain d) (:derived (p) (q)))", "section :derived"),
-        ("(define (domain d) (:durative-action a :parameters ()))", "section :durative-action"),
+        ("(define (domain d)\n (:requirements :strips :fluents))", "requirement :fluents", ":fluents"),
+        ("(define (domain d) (:requirements :durative-actions))", "requirement :durative-actions", ":durative-actions"),
+        ("(define (domain d) (:requirements :numeric-fluents))", "requirement :numeric-fluents", ":numeric"),
+        ("(define (domain d) (:requirements :timed-initial-literals))", "requirement :timed-initial-literals", ":timed"),
+        ("(define (domain d) (:durative-action a :parameters ()))", "section :durative-action", "(:durative"),
         ("(define (domain d) (:predicates (p)) (:action a :parameters () :precondition (p) "
-         ":effect (increase (fuel) 1)))", "'increase'"),
+         ":effect (increase (fuel) 1)))", "'increase'", "(increase"),
+        ("(define (domain d) (:predicates (p)) (:action a :parameters () :precondition (p) "
+         ":effect (decrease (total-cost) 1)))", "'decrease'", "(decrease"),
+        ("(define (domain d) (:predicates (p)) (:action a :parameters () :precondition (< (fuel) 2) "
+         ":effect (p)))", "'<'", "(< "),
+        ("(define (domain d) (:predicates (p ?x)) (:action a :parameters () :precondition () "
+         ":effect (forall (?x) (when (p ?x) (increase (total-cost) 1)))))", "conditional action cost", "(increase"),
+        ("(define (domain d) (:functions (loc ?x) - place))", "object fluents", "place"),
     ],
 )
-def test_unsupported_constructs_are_rejected(text, construct):
+def test_unsupported_constructs_are_refused_by_name_and_place(text, construct, at):
+    before = text[: text.index(at)]
+    place = (before.count("\n") + 1, len(before) - (before.rfind("\n") + 1) + 1)
     with pytest.raises(PddlUnsupported) as info:
         parse_domain(text)
     assert info.value.construct == construct
-    assert "not supported" in str(info.value)
+    assert (info.value.line, info.value.column) == place
+    assert "not supported" in str(info.value) and f"line {place[0]}, column {place[1]}" in str(info.value)
 
 
 def test_unsupported_in_problem():
     with pytest.raises(PddlUnsupported, match=":metric"):
-        parse_problem("(define (problem p) (:domain d) (:init) (:goal (p)) (:metric minimize (total-cost)))")
-    with pytest.raises(PddlUnsupported, match="numeric"):
-        parse_problem("(define (problem p) (:domain d) (:init (= (fuel) 3)) (:goal (p)))")
+        parse_problem("(define (problem p) (:domain d) (:init) (:goal (p)) (:metric maximize (total-cost)))")
+    with pytest.raises(PddlUnsupported, match="timed initial literals"):
+        parse_problem("(define (problem p) (:domain d) (:init (at 10 (p))) (:goal (p)))")
+    with pytest.raises(PddlUnsupported, match="cost functions"):
+        parse_problem("(define (problem p) (:domain d) (:init (= (fuel) (f))) (:goal (p)))")
     with pytest.raises(PddlSyntaxError, match="no :goal"):
         parse_problem("(define (problem p) (:domain d) (:init))")
+    prob = parse_problem("(define (problem p) (:domain d) (:init (= (total-cost) 0) (= (len a b) 7)) (:goal (p)) "
+                         "(:metric minimize (total-cost)))")
+    assert prob.metric and prob.values == {("total-cost", ()): 0.0, ("len", ("a", "b")): 7.0}
+
+
+ADL_DOMAIN = """(define (domain lamps) (:requirements :adl :derived-predicates)
+  (:predicates (on ?l) (lit) (wired ?l))
+  (:derived (lit) (exists (?l) (on ?l)))
+  (:action flip :parameters (?l) :precondition (wired ?l)
+     :effect (and (when (on ?l) (not (on ?l))) (when (not (on ?l)) (on ?l)))))"""
+
+
+def test_hcg_model_refuses_adl_by_name_and_place():
+    problem = "(define (problem p) (:domain lamps) (:objects a) (:init (wired a)) (:goal (lit)))"
+    with pytest.raises(PddlUnsupported) as info:
+        loads(ADL_DOMAIN, problem)
+    assert info.value.construct == "derived predicate" and info.value.line == 3
+    model, goal = loads(ADL_DOMAIN, problem, lite=True)
+    assert [s.name for s in model.schemas] == ["flip"] and len(model.axioms) == 1
 
 
 def test_problem_referencing_unknown_names_is_a_model_error():

@@ -10,8 +10,8 @@ import sys
 import time
 
 from logos_sophia.planning.errors import PddlError, PlanningModelError
-from logos_sophia.planning.grounding import GroundingFailure, ground
-from logos_sophia.planning.pddl import load
+from logos_sophia.planning.grounding import GroundingFailure, GroundingInterrupted, ground
+from logos_sophia.planning.pddl import cost_line, load
 from logos_sophia.planning.search import greedy_search, shorten
 
 # The command line grounds and searches directly over light model values (``lite=True``) and
@@ -71,10 +71,14 @@ def _parse(argv: list[str]) -> _Args:
 def main(argv: list[str] | None = None) -> int:
     args = _parse(sys.argv[1:] if argv is None else argv)
     t0 = time.perf_counter()
+    deadline = None if args.time_limit is None else t0 + args.time_limit
     try:
         model, goal = load(args.domain, args.problem, lite=True)
         t_parse = time.perf_counter()
-        task = ground(model, goal)
+        task = ground(model, goal, deadline=deadline)
+    except GroundingInterrupted:
+        print("limit reached: time (while grounding)", file=sys.stderr)
+        return 2
     except (PddlError, PlanningModelError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
@@ -82,11 +86,12 @@ def main(argv: list[str] | None = None) -> int:
     if isinstance(task, GroundingFailure):
         print(f"unsolvable: {task.reason}", file=sys.stderr)
         return 1
-    deadline = None if args.time_limit is None else t0 + args.time_limit
     if deadline is not None and t1 > deadline:
         print("limit reached: time", file=sys.stderr)
         return 2
-    outcome = greedy_search(task, deadline=deadline, node_limit=args.node_limit)
+    general_cost = model.general_cost
+    # as LAMA's first search: count actions while looking for a first plan, whatever they cost
+    outcome = greedy_search(task, deadline=deadline, node_limit=args.node_limit, unit_costs=general_cost)
     if outcome.status == "exhausted":
         print(
             f"unsolvable: search space exhausted ({outcome.expanded} states): no sequence of actions reaches the goal",
@@ -99,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     ops = outcome.plan if args.no_shorten else shorten(task, outcome.plan)
     t2 = time.perf_counter()
     lines = ["(" + " ".join((task.names[o], *task.args[o])) + ")" for o in ops]
-    lines.append(f"; cost = {len(ops)} (unit cost)")
+    cost = sum(task.costs[o] for o in ops) if general_cost else None
+    lines.append(cost_line(len(ops), cost))
     text = "\n".join(lines) + "\n"
     if args.out:
         with open(args.out, "w") as fh:
@@ -107,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         sys.stdout.write(text)
     print(
-        f"plan found: {len(ops)} steps, {outcome.expanded} expanded, {task.num_ops} ground actions, "
+        f"plan found: {len(ops)} steps{f', cost {cost:g}' if cost is not None else ''}, {outcome.expanded} expanded, {task.num_ops} ground actions, "
         f"parsing {t_parse - t0:.3f}s, grounding {t1 - t_parse:.3f}s, search {t2 - t1:.3f}s, total {t2 - t0:.3f}s",
         file=sys.stderr,
     )

@@ -78,10 +78,34 @@ class Predicate(_Record):
 
 
 class Schema(_Record):
+    """An action schema; beyond ``Schema``'s fields it may carry what only PDDL read for the command
+    line has: ``out_arity`` (how many leading parameters the plan prints; the rest are
+    existential), ``variant`` (one disjunct of a disjunctive precondition), ``cost_terms``
+    (numbers and cost-function terms summed per grounding) and ``conditional`` (``EffectRule`` s)."""
+
     __slots__ = ("name", "parameters", "requires", "requires_not", "causes", "deletes", "distinct", "equal",
-                 "cost", "description")
+                 "cost", "description", "out_arity", "variant", "cost_terms", "conditional")
     _defaults = {"parameters": (), "requires": (), "requires_not": (), "causes": (), "deletes": (), "distinct": (),
-                 "equal": (), "cost": 1.0, "description": ""}
+                 "equal": (), "cost": 1.0, "description": "", "out_arity": None, "variant": 0, "cost_terms": (),
+                 "conditional": ()}
+
+
+class EffectRule(_Record):
+    """A conditional (or quantified) effect of an action schema: its parameters are the schema's
+    (the first ``owner_arity``) and the effect's own; ``requires``/``requires_not`` hold the
+    schema's preconditions and the effect's condition (``cond_requires``/``cond_requires_not``)."""
+
+    __slots__ = ("name", "parameters", "requires", "requires_not", "causes", "deletes", "distinct", "equal",
+                 "cond_requires", "cond_requires_not", "owner_arity")
+    _defaults = {"requires_not": (), "causes": (), "deletes": (), "distinct": (), "equal": (),
+                 "cond_requires": (), "cond_requires_not": ()}
+
+
+class AxiomRule(_Record):
+    """A rule of a derived predicate: ``causes`` is its one head fact, derived where the body holds."""
+
+    __slots__ = ("name", "parameters", "requires", "requires_not", "causes", "deletes", "distinct", "equal")
+    _defaults = {"requires_not": (), "deletes": (), "distinct": (), "equal": ()}
 
 
 class Entity(_Record):
@@ -89,8 +113,13 @@ class Entity(_Record):
 
 
 class DomainModel(_Record):
-    __slots__ = ("name", "types", "predicates", "schemas", "entities", "facts")
-    _defaults = {"types": (), "predicates": (), "schemas": (), "entities": (), "facts": ()}
+    """``DomainModel``'s fields plus ``axioms`` (``AxiomRule`` s), ``derived`` (their predicates),
+    ``values`` (cost functions of the problem's init) and ``general_cost`` (the domain has costs)."""
+
+    __slots__ = ("name", "types", "predicates", "schemas", "entities", "facts", "axioms", "derived", "values",
+                 "general_cost")
+    _defaults = {"types": (), "predicates": (), "schemas": (), "entities": (), "facts": (), "axioms": (),
+                 "derived": frozenset(), "values": {}, "general_cost": False}
 
 
 class Goal(_Record):

@@ -14,12 +14,20 @@ class PddlError(ValueError):
     """Base class of the errors raised while reading PDDL."""
 
 
-class PddlSyntaxError(PddlError):
-    """The PDDL text is not well formed; ``line`` is the 1-based line of the offending token."""
+def _where(line: int | None, column: int | None) -> str:
+    if line is None:
+        return ""
+    return f"line {line}, column {column}" if column is not None else f"line {line}"
 
-    def __init__(self, message: str, line: int | None = None) -> None:
+
+class PddlSyntaxError(PddlError):
+    """The PDDL text is not well formed; ``line`` and ``column`` (1-based) place the offending token."""
+
+    def __init__(self, message: str, line: int | None = None, column: int | None = None) -> None:
         self.line = line
-        super().__init__(f"line {line}: {message}" if line is not None else message)
+        self.column = column
+        where = _where(line, column)
+        super().__init__(f"{where}: {message}" if where else message)
 
 
 class PddlUnsupported(PddlError):
@@ -28,8 +36,9 @@ class PddlUnsupported(PddlError):
     ``construct`` names it (e.g. ``:conditional-effects`` or ``when``).
     """
 
-    def __init__(self, construct: str, why: str, line: int | None = None) -> None:
+    def __init__(self, construct: str, why: str, line: int | None = None, column: int | None = None) -> None:
         self.construct = construct
         self.line = line
-        where = f" (line {line})" if line is not None else ""
-        super().__init__(f"unsupported PDDL {construct}{where}: {why}")
+        self.column = column
+        where = _where(line, column)
+        super().__init__(f"unsupported PDDL {construct}{f' ({where})' if where else ''}: {why}")

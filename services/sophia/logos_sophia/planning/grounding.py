@@ -13,6 +13,7 @@ Facts of the resulting ``Task`` are small integers; states are frozensets of the
 from __future__ import annotations
 
 import itertools
+import time
 from collections.abc import Iterable
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing at start-up
@@ -84,10 +85,15 @@ class ModelIndex:
 
         self.schemas: dict[str, Schema] = {}
         for s in model.schemas:
-            if s.name in self.schemas:
+            # a PDDL action with a disjunctive precondition is one schema per disjunct (``variant``)
+            if s.name in self.schemas and not getattr(s, "variant", 0):
                 raise PlanningModelError(f"schema {s.name!r} is declared twice")
             self._check_schema(s)
-            self.schemas[s.name] = s
+            self.schemas.setdefault(s.name, s)
+            for rule in getattr(s, "conditional", ()):
+                self._check_schema(rule)
+        for rule in getattr(model, "axioms", ()):
+            self._check_schema(rule)
 
         for f in model.facts:
             self.check_ground_fact(f, "initial state")
@@ -155,17 +161,26 @@ class ModelIndex:
 
 
 class Task:
-    """A grounded STRIPS task over integer facts.
+    """A grounded task over integer facts.
 
     ``facts[i]`` is ``(Fact, positive)``: ``positive=False`` marks the compiled "not" fact that
-    stands for a fluent being false (used by negative preconditions and negative goals).
-    Operator ``o`` has ``names[o]`` (schema name), ``args[o]``, ``costs[o]`` and integer sets
-    ``pre[o]``, ``add[o]``, ``dele[o]`` (``dele`` never overlaps ``add``).
+    stands for a fact being false (used by negative preconditions and negative goals).
+    Operator ``o`` has ``names[o]`` (schema name), ``args[o]`` (the arguments a plan prints),
+    ``costs[o]`` and integer sets ``pre[o]``, ``add[o]``, ``dele[o]`` (``dele`` never overlaps
+    ``add``).
+
+    A task compiled from ADL is ``general``: ``cond[o]`` lists operator ``o``'s conditional
+    effects as ``(condition, add, delete)`` sets (they fire where the condition holds in the state
+    the operator is applied in; an add wins over a delete of the same fact), and ``axioms``
+    derives the derived facts (``derived``: their ids and those of their "not" facts) of each
+    state. ``successor`` applies an operator under these semantics.
     """
 
-    __slots__ = ("facts", "init", "goal", "names", "args", "costs", "pre", "add", "dele", "schema_of", "stats")
+    __slots__ = ("facts", "init", "goal", "names", "args", "costs", "pre", "add", "dele", "schema_of", "stats",
+                 "cond", "conflicts", "axioms", "derived", "general")
 
-    def __init__(self, facts, init, goal, names, args, costs, pre, add, dele, schema_of, stats=None) -> None:
+    def __init__(self, facts, init, goal, names, args, costs, pre, add, dele, schema_of, stats=None,
+                 cond=None, conflicts=None, axioms=None, derived=frozenset()) -> None:
         self.facts: list[tuple[Fact, bool]] = facts
         self.init: frozenset[int] = init
         self.goal: frozenset[int] = goal
@@ -177,10 +192,41 @@ class Task:
         self.dele: list[frozenset[int]] = dele
         self.schema_of: list[Schema] = schema_of
         self.stats: dict[str, float] = {} if stats is None else stats
+        self.cond: list[tuple] | None = cond
+        self.conflicts: list[tuple] | None = conflicts
+        self.axioms: AxiomEvaluator | None = axioms
+        self.derived: frozenset[int] = derived
+        self.general = cond is not None or axioms is not None
 
     @property
     def num_ops(self) -> int:
         return len(self.names)
+
+    def applicable(self, state: frozenset[int], o: int) -> bool:
+        return self.pre[o] <= state
+
+    def successor(self, state: frozenset[int], o: int) -> frozenset[int]:
+        """The state reached by applying operator ``o`` in ``state``."""
+        cond = self.cond[o] if self.cond is not None else ()
+        if not cond:
+            new = (state - self.dele[o]) | self.add[o]
+        else:
+            add = set(self.add[o])
+            dele = set(self.dele[o])
+            for c, a, d in cond:
+                if c <= state:
+                    add.update(a)
+                    dele.update(d)
+            new_set = set(state)
+            new_set.difference_update(dele)
+            new_set.update(add)
+            for f, nf in self.conflicts[o]:  # type: ignore[index]
+                if f in new_set:
+                    new_set.discard(nf)
+            new = frozenset(new_set)
+        if self.axioms is not None:
+            new = self.axioms.closure(new - self.derived)
+        return new
 
     def signature(self, o: int) -> str:
         return f"{self.names[o]}({', '.join(self.args[o])})"
@@ -430,9 +476,11 @@ def ground(
     exclude_actions: Iterable[object] = (),
     exclude_schemas: Iterable[str] = (),
     index: ModelIndex | None = None,
+    deadline: float | None = None,
 ) -> Task | GroundingFailure:
     """Check the model and goal, then ground them into a ``Task`` (or say why the goal is
-    relaxed-unreachable). Raises ``PlanningModelError`` on a malformed model or goal."""
+    relaxed-unreachable). Raises ``PlanningModelError`` on a malformed model or goal, and
+    ``GroundingInterrupted`` once ``time.perf_counter()`` passes ``deadline``."""
     idx = index if index is not None else ModelIndex(model)
     idx.check_goal(goal)
     excluded_schemas = set(exclude_schemas)
@@ -441,9 +489,16 @@ def ground(
             raise PlanningModelError(f"cannot exclude unknown schema {name!r}")
     excluded_actions = {parse_signature(s) for s in exclude_actions}
     schemas = [s for s in model.schemas if s.name not in excluded_schemas]
+    # conditional effects and axioms are grounded like schemas; ``owner`` links an effect rule
+    # to the schema it belongs to
+    effect_rules = [(e, i) for i, s in enumerate(schemas) for e in getattr(s, "conditional", ())]
+    axiom_rules = list(getattr(model, "axioms", ()))
+    general = bool(effect_rules or axiom_rules)
+    rules = schemas + [e for e, _ in effect_rules] + axiom_rules
+    owner = [i for _, i in effect_rules]
 
     fluent_preds: set[str] = set()
-    for s in schemas:
+    for s in rules:
         for f in s.causes:
             fluent_preds.add(f.predicate)
         for f in s.deletes:
@@ -460,16 +515,21 @@ def ground(
     store = _FactStore()  # every reached fact, static ones included
     for f in init_facts:
         store.add(f.predicate, f.args)
-    grounders = [_SchemaGrounder(s, idx, static_preds) for s in schemas]
+    grounders = [_SchemaGrounder(s, idx, static_preds) for s in rules]
     for i, g in enumerate(grounders):
         g.number = i
     actions: dict[tuple[int, tuple[str, ...]], None] = {}
     pending: list[tuple[str, tuple[str, ...]]] = []
+    clock = time.perf_counter
+    if deadline is not None and clock() > deadline:
+        raise GroundingInterrupted()
 
     def emit(g: _SchemaGrounder, args: tuple[str, ...]) -> None:
         key = (g.number, args)
         if key in actions:
             return
+        if deadline is not None and not len(actions) & 255 and clock() > deadline:
+            raise GroundingInterrupted()
         if (g.schema.name, args) in excluded_actions:
             return
         if not g.neg_static_ok(args, static):
@@ -494,6 +554,8 @@ def ground(
         if not delta:
             break
         rounds += 1
+        if deadline is not None and clock() > deadline:
+            raise GroundingInterrupted()
         for g in grounders:
             for li in g.fluent_positions:
                 facts = delta.get(g.literals[li].predicate)
@@ -521,6 +583,11 @@ def ground(
             tuple(unreachable),
             tuple(undeletable),
         )
+    if general:
+        n_schemas = len(schemas)
+        n_effects = len(effect_rules)
+        return _build_general(
+            model, goal, grounders, list(actions), n_schemas, n_effects, owner, static_preds, store, init_facts, rounds)
 
     # ---- build the integer task ----
     fact_id: dict[tuple[Fact, bool], int] = {}
@@ -581,8 +648,8 @@ def ground(
         if set(add) <= set(pre) and not dele:
             continue  # changes nothing
         names.append(s.name)
-        oargs.append(args)
-        costs.append(float(s.cost))
+        oargs.append(_out_args(s, args))
+        costs.append(_cost(s, args, g.pidx, model))
         pres.append(frozenset(pre))
         adds.append(frozenset(add))
         dels.append(frozenset(dele))
@@ -619,6 +686,269 @@ def ground(
     task = _prune_unreachable(task)
     if task is None:
         return GroundingFailure("the goal is unreachable even ignoring delete effects (negative preconditions block it)")
+    task.stats["grounding_rounds"] = rounds
+    return task
+
+
+class GroundingInterrupted(Exception):
+    """Grounding passed its deadline."""
+
+
+def _out_args(s: Schema, args: tuple[str, ...]) -> tuple[str, ...]:
+    k = getattr(s, "out_arity", None)
+    return args if k is None else args[:k]
+
+
+def _cost(s: Schema, args: tuple[str, ...], pidx: dict[str, int], model: DomainModel) -> float:
+    terms = getattr(s, "cost_terms", ())
+    if not terms:
+        return float(s.cost)
+    values = model.values
+    total = 0.0
+    for term in terms:
+        if isinstance(term, tuple):
+            key = (term[0], tuple(args[pidx[a]] if a.startswith("?") else a for a in term[1]))
+            value = values.get(key)
+            if value is None:
+                raise PlanningModelError(
+                    f"action {s.name}({', '.join(_out_args(s, args))}) costs ({key[0]} {' '.join(key[1])}), "
+                    "which the problem's :init does not give")
+            total += value
+        else:
+            total += term
+    return total
+
+
+class AxiomEvaluator:
+    """Derived facts of a state: the stratified fixpoint of the ground axioms.
+
+    ``strata`` lists, lowest first, ``(rules, heads_of, nots)``: ``rules`` are ``(head, body)``
+    pairs of fact ids, ``heads_of`` maps a fact to the rules of this stratum whose body holds it,
+    and ``nots`` pairs each derived fact of the stratum with its "not" fact (for the strata above).
+    """
+
+    __slots__ = ("strata",)
+
+    def __init__(self, strata: list[tuple[list[tuple[int, tuple[int, ...]]], dict[int, list[int]], list]]) -> None:
+        self.strata = strata
+
+    def closure(self, base: frozenset[int]) -> frozenset[int]:
+        cur = set(base)
+        for rules, rules_of, nots in self.strata:
+            unsat = [sum(1 for f in body if f not in cur) for _, body in rules]
+            queue = []
+            for i, (head, _) in enumerate(rules):
+                if not unsat[i] and head not in cur:
+                    cur.add(head)
+                    queue.append(head)
+            while queue:
+                f = queue.pop()
+                for i in rules_of.get(f, ()):
+                    unsat[i] -= 1
+                    if not unsat[i]:
+                        head = rules[i][0]
+                        if head not in cur:
+                            cur.add(head)
+                            queue.append(head)
+            for f, nf in nots:
+                if f not in cur:
+                    cur.add(nf)
+        return frozenset(cur)
+
+
+def _strata(rules: list[Schema], derived: set[str]) -> dict[str, int]:
+    """The stratum of each derived predicate: at least those of the derived predicates its rules
+    use positively, above those they use negatively."""
+    level = dict.fromkeys(derived, 0)
+    for _ in range(len(derived) + 1):
+        changed = False
+        for r in rules:
+            head = r.causes[0].predicate
+            need = level[head]
+            for f in r.requires:
+                if f.predicate in level:
+                    need = max(need, level[f.predicate])
+            for f in r.requires_not:
+                if f.predicate in level:
+                    need = max(need, level[f.predicate] + 1)
+            if need > level[head]:
+                if need > len(derived):
+                    raise PlanningModelError(f"the derived predicates are not stratified (through {head!r})")
+                level[head] = need
+                changed = True
+        if not changed:
+            return level
+    raise PlanningModelError("the derived predicates are not stratified")
+
+
+def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owner, static_preds, store,
+                   init_facts, rounds) -> Task | GroundingFailure:
+    """The integer task of a model with conditional effects or axioms (see ``Task``)."""
+    fact_id: dict[tuple[Fact, bool], int] = {}
+    facts: list[tuple[Fact, bool]] = []
+
+    def fid(f: Fact, positive: bool = True) -> int:
+        key = (f, positive)
+        i = fact_id.get(key)
+        if i is None:
+            i = fact_id[key] = len(facts)
+            facts.append(key)
+        return i
+
+    def reached(f: Fact) -> bool:
+        return store.has(f.predicate, f.args)
+
+    derived_preds = set(getattr(model, "derived", ())) | {r.schema.causes[0].predicate
+                                                         for r in grounders[n_schemas + n_effects:]}
+    ops: list[tuple[_SchemaGrounder, tuple[str, ...]]] = []
+    effects_of: dict[tuple[int, tuple[str, ...]], list[tuple[_SchemaGrounder, tuple[str, ...]]]] = {}
+    axioms: list[tuple[_SchemaGrounder, tuple[str, ...]]] = []
+    for gi, args in instances:
+        g = grounders[gi]
+        if gi < n_schemas:
+            ops.append((g, args))
+        elif gi < n_schemas + n_effects:
+            o = owner[gi - n_schemas]
+            effects_of.setdefault((o, args[: g.schema.owner_arity]), []).append((g, args))
+        else:
+            axioms.append((g, args))
+
+    # literals: a fluent fact never reached is always false; its negation always holds
+    def literals(pos, neg, pidx, args) -> list[int] | None:
+        out = []
+        for f in pos:
+            if f.predicate in static_preds:
+                continue
+            gf = _inst(f, pidx, args)
+            if not reached(gf):
+                return None
+            out.append(fid(gf))
+        for f in neg:
+            if f.predicate in static_preds:
+                continue
+            gf = _inst(f, pidx, args)
+            if reached(gf):
+                out.append(fid(gf, False))
+        return out
+
+    # negative fluent literals get "not" facts that the operators keep up to date; those of
+    # derived facts are set by the axioms
+    names, oargs, costs, pres, adds, dels, schema_of, conds, conflicts = [], [], [], [], [], [], [], [], []
+    built = []
+    for g, args in ops:
+        s = g.schema
+        pre = literals(s.requires, s.requires_not, g.pidx, args)
+        if pre is None:
+            continue
+        add = {fid(_inst(f, g.pidx, args)) for f in s.causes}
+        dele = {fid(_inst(f, g.pidx, args)) for f in s.deletes if reached(_inst(f, g.pidx, args))}
+        cond = []
+        for e, eargs in effects_of.get((g.number, args), ()):
+            r = e.schema
+            c = literals(r.cond_requires, r.cond_requires_not, e.pidx, eargs)
+            if c is None:
+                continue
+            a = {fid(_inst(f, e.pidx, eargs)) for f in r.causes}
+            d = {fid(_inst(f, e.pidx, eargs)) for f in r.deletes if reached(_inst(f, e.pidx, eargs))}
+            if not c:
+                add |= a
+                dele |= d
+            else:
+                cond.append((frozenset(c), a, d))
+        built.append((g, args, pre, add, dele, cond))
+    axiom_list = []
+    for g, args in axioms:
+        body = literals(g.schema.requires, g.schema.requires_not, g.pidx, args)
+        if body is None:
+            continue
+        axiom_list.append((g, fid(_inst(g.schema.causes[0], g.pidx, args)), body))
+    goal_ids = []
+    for f in goal.facts:
+        if f.predicate not in static_preds:
+            goal_ids.append(fid(f))
+    for f in goal.facts_not:
+        if f.predicate not in static_preds and reached(f):
+            goal_ids.append(fid(f, False))
+
+    # every "not" fact now has an id; link fluents to them
+    neg_of: dict[int, int] = {}
+    for (f, positive), i in list(fact_id.items()):
+        if not positive:
+            neg_of[fid(f)] = i
+    derived_ids = {i for i, (f, _) in enumerate(facts) if f.predicate in derived_preds}
+    for g, args, pre, add, dele, cond in built:
+        s = g.schema
+        conflict_facts = set(add) & set(dele)
+        for c, a, d in cond:
+            conflict_facts |= (a | add) & (d | dele)
+        for c, a, d in cond:
+            for f in list(d):
+                if f in neg_of:
+                    a.add(neg_of[f])
+            for f in list(a):
+                if f in neg_of:
+                    d.add(neg_of[f])
+        add_n = set(add)
+        dele_n = set(dele) - add
+        for f in dele_n:
+            if f in neg_of:
+                add_n.add(neg_of[f])
+        for f in add:
+            if f in neg_of:
+                dele_n.add(neg_of[f])
+        names.append(s.name)
+        oargs.append(_out_args(s, args))
+        costs.append(_cost(s, args, g.pidx, model))
+        pres.append(frozenset(pre))
+        adds.append(frozenset(add_n))
+        dels.append(frozenset(dele_n))
+        schema_of.append(s)
+        conds.append(tuple((c, frozenset(a), frozenset(d)) for c, a, d in cond))
+        conflicts.append(tuple((f, neg_of[f]) for f in conflict_facts if f in neg_of))
+
+    evaluator = None
+    if axiom_list:
+        level = _strata([g.schema for g, _, _ in axiom_list], derived_preds)
+        n_strata = max(level.values(), default=0) + 1
+        strata_rules: list[list] = [[] for _ in range(n_strata)]
+        for g, head, body in axiom_list:
+            strata_rules[level[g.schema.causes[0].predicate]].append((head, tuple(dict.fromkeys(body))))
+        strata = []
+        for k, rs in enumerate(strata_rules):
+            rules_of: dict[int, list[int]] = {}
+            heads = set()
+            for i, (head, body) in enumerate(rs):
+                heads.add(head)
+                for f in body:
+                    rules_of.setdefault(f, []).append(i)
+            nots = [(f, neg_of[f]) for f in sorted(heads) if f in neg_of]
+            strata.append((rs, rules_of, nots))
+        # a derived fact no rule can derive is always false
+        all_heads = {head for _, head, _ in axiom_list}
+        always_false = [(f, nf) for f, nf in neg_of.items() if f in derived_ids and f not in all_heads]
+        if always_false:
+            strata[0][2].extend(always_false)
+        evaluator = AxiomEvaluator(strata)
+    elif any(f in derived_ids for f in neg_of):
+        evaluator = AxiomEvaluator([([], {}, [(f, nf) for f, nf in neg_of.items() if f in derived_ids])])
+
+    init = set()
+    init_set = set(init_facts)
+    for f in init_facts:
+        if f.predicate not in static_preds:
+            init.add(fid(f))
+    for f_id, nf in neg_of.items():
+        if f_id not in derived_ids and facts[f_id][0] not in init_set:
+            init.add(nf)
+    derived_all = frozenset(derived_ids | {neg_of[f] for f in derived_ids if f in neg_of})
+    init_state = frozenset(init)
+    if evaluator is not None:
+        init_state = evaluator.closure(init_state)
+    task = Task(
+        facts=facts, init=init_state, goal=frozenset(goal_ids), names=names, args=oargs, costs=costs,
+        pre=pres, add=adds, dele=dels, schema_of=schema_of, cond=conds, conflicts=conflicts,
+        axioms=evaluator, derived=derived_all,
+    )
     task.stats["grounding_rounds"] = rounds
     return task
 

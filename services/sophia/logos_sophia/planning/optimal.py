@@ -69,9 +69,12 @@ class HMax:
 
 
 def astar_search(task: Task, *, deadline: float | None = None, node_limit: int | None = None) -> SearchOutcome:
-    """A* with h-max: a cheapest plan ('found'), or 'exhausted', 'time' or 'nodes'."""
-    h = HMax(task)
+    """A* with h-max: a cheapest plan ('found'), or 'exhausted', 'time' or 'nodes'.
+
+    On a general task (conditional effects, axioms) the heuristic is blind (0), still admissible."""
+    h = HMax(task) if not task.general else (lambda state: 0.0)
     pre, add, dele, costs, goal = task.pre, task.add, task.dele, task.costs, task.goal
+    successor = task.successor if task.general else None
     init = task.init
     h0 = h(init)
     if h0 is None:
@@ -99,7 +102,7 @@ def astar_search(task: Task, *, deadline: float | None = None, node_limit: int |
         for o in ops:
             if not pre[o] <= state:
                 continue
-            nxt = (state - dele[o]) | add[o]
+            nxt = (state - dele[o]) | add[o] if successor is None else successor(state, o)
             ng = g + costs[o]
             old = best_g.get(nxt)
             if old is not None and old <= ng:

@@ -1,44 +1,46 @@
 """PDDL in and out: read a domain and problem into a ``DomainModel`` and ``Goal``; write plans.
 
-Supported: ``:strips``, ``:typing`` (including ``either``), ``:negative-preconditions`` and
-``:equality``. Everything else that changes the semantics (conditional effects, quantifiers,
-disjunctive preconditions, derived predicates, numeric fluents, durative actions, ...) is rejected
-with ``PddlUnsupported``; malformed text raises ``PddlSyntaxError`` with a line number. PDDL is
-case-insensitive, so all names are lower-cased.
+The language is PDDL 2.2 level 1 with action costs, as Fast Downward reads it: ``:strips``,
+``:typing`` (``either`` included), ``:negative-preconditions``, ``:equality``, disjunction,
+implication, ``exists``/``forall`` in conditions, conditional and universally quantified effects
+(``:adl``), derived predicates (``:derived``) and ``:action-costs`` (``(increase (total-cost) N)``
+with ``N`` a number or a cost function given in the problem's ``:init``, and the metric
+``(minimize (total-cost))``). Numeric fluents beyond action costs, durative actions, timed literals,
+preferences and constraints are refused with ``PddlUnsupported`` naming the construct, its line and
+column; malformed text raises ``PddlSyntaxError`` with the place. Tokens follow the PDDL grammar:
+``;`` starts a comment, names are case-insensitive (lower-cased here), ``(`` and ``)`` delimit, and
+``?`` starts a variable wherever it appears (``(at?x)`` is ``at`` then ``?x``).
 
-A parameter typed ``(either a b)`` becomes a parameter of type ``object`` constrained by a static
-predicate ``either_a_b`` that holds for the entities of those types.
+Conditions and effects are read into small trees (see ``normalize``); ``to_model`` compiles them
+into schemas: a STRIPS action stays one schema, an ADL action becomes one schema per disjunct of
+its precondition with conditional effects beside it, and quantified conditions become axioms.
 """
 
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing at start-up
 
-from logos_sophia.planning._lite import LiteFact
 from logos_sophia.planning.errors import PddlError, PddlSyntaxError, PddlUnsupported
 
 if TYPE_CHECKING:
     from logos_shared.domain import DomainModel, Goal
-    from logos_shared.facts import Fact
 
 ROOT_TYPE = "object"
+COST_FUNCTION = "total-cost"
 
-SUPPORTED_REQUIREMENTS = {":strips", ":typing", ":negative-preconditions", ":equality"}
+SUPPORTED_REQUIREMENTS = {
+    ":strips", ":typing", ":negative-preconditions", ":equality", ":disjunctive-preconditions",
+    ":existential-preconditions", ":universal-preconditions", ":quantified-preconditions",
+    ":conditional-effects", ":adl", ":derived-predicates", ":action-costs",
+}
 UNSUPPORTED_REQUIREMENTS = {
-    ":disjunctive-preconditions": "disjunctive preconditions (or/imply) are not supported",
-    ":existential-preconditions": "quantified preconditions (exists) are not supported",
-    ":universal-preconditions": "quantified preconditions (forall) are not supported",
-    ":quantified-preconditions": "quantified preconditions (exists/forall) are not supported",
-    ":conditional-effects": "conditional effects (when/forall in effects) are not supported",
-    ":adl": "ADL implies conditional effects, quantifiers and disjunctions, which are not supported",
-    ":derived-predicates": "derived predicates (axioms) are not supported",
-    ":numeric-fluents": "numeric fluents are not supported",
-    ":fluents": "numeric fluents are not supported",
+    ":numeric-fluents": "numeric fluents beyond action costs are not supported",
+    ":fluents": "numeric fluents beyond action costs are not supported",
     ":object-fluents": "object fluents are not supported",
-    ":action-costs": "action costs need numeric fluents (total-cost), which are not supported",
     ":durative-actions": "durative actions (temporal planning) are not supported",
     ":duration-inequalities": "durative actions (temporal planning) are not supported",
     ":continuous-effects": "continuous effects are not supported",
@@ -46,15 +48,8 @@ UNSUPPORTED_REQUIREMENTS = {
     ":preferences": "preferences are not supported",
     ":constraints": "trajectory constraints are not supported",
 }
-_UNSUPPORTED_CONDITIONS = {
-    "or": "disjunctive preconditions",
-    "imply": "disjunctive preconditions (imply)",
-    "exists": "existential quantifiers",
-    "forall": "universal quantifiers",
-    "when": "conditional effects",
-    "preference": "preferences",
-}
-_NUMERIC = {"increase", "decrease", "assign", "scale-up", "scale-down", "<", ">", "<=", ">="}
+_NUMERIC_CONDITIONS = {"<", ">", "<=", ">="}
+_NUMERIC_EFFECTS = {"decrease", "assign", "scale-up", "scale-down"}
 
 
 # --------------------------------------------------------------------------------------------
@@ -63,33 +58,45 @@ _NUMERIC = {"increase", "decrease", "assign", "scale-up", "scale-down", "<", ">"
 
 
 class Sym(str):
-    """A lower-cased symbol with the line it came from."""
+    """A lower-cased symbol with the line and column it came from."""
 
     line: int
+    col: int
 
-    def __new__(cls, text: str, line: int) -> Sym:
+    def __new__(cls, text: str, line: int, col: int = 1) -> Sym:
         obj = super().__new__(cls, text)
         obj.line = line
+        obj.col = col
         return obj
 
 
 class SList(list):
-    """A parenthesised list with the line of its opening parenthesis."""
+    """A parenthesised list with the place of its opening parenthesis."""
 
-    def __init__(self, line: int) -> None:
+    def __init__(self, line: int, col: int = 1) -> None:
         super().__init__()
         self.line = line
+        self.col = col
+
+
+# a parenthesis, a name, a variable ('?' starts one wherever it appears), a comment, a line break
+_TOKEN = re.compile(r"[()]|\??[^\s();?]+|\?|;[^\n]*|\n")
 
 
 def tokenize(text: str) -> list[Sym]:
+    """Split PDDL text into symbols: parentheses, names and ``?`` variables, comments dropped."""
     tokens: list[Sym] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        cut = line.find(";")
-        if cut >= 0:
-            line = line[:cut]
-        line = line.replace("(", " ( ").replace(")", " ) ")
-        for tok in line.split():
-            tokens.append(Sym(tok.lower(), lineno))
+    append = tokens.append
+    line = 1
+    line_start = 0
+    for m in _TOKEN.finditer(text):
+        tok = m.group()
+        c = tok[0]
+        if c == "\n":
+            line += 1
+            line_start = m.end()
+        elif c != ";":
+            append(Sym(tok.lower(), line, m.start() - line_start + 1))
     return tokens
 
 
@@ -97,79 +104,107 @@ def parse_sexpr(text: str) -> SList:
     """Parse exactly one top-level s-expression."""
     tokens = tokenize(text)
     if not tokens:
-        raise PddlSyntaxError("empty input: expected '(define ...)'", 1)
+        raise PddlSyntaxError("empty input: expected '(define ...)'", 1, 1)
     stack: list[SList] = []
     result: SList | None = None
     for tok in tokens:
         if tok == "(":
-            node = SList(tok.line)
+            node = SList(tok.line, tok.col)
             if stack:
                 stack[-1].append(node)
             elif result is not None:
-                raise PddlSyntaxError("unexpected text after the closing parenthesis of the definition", tok.line)
+                raise PddlSyntaxError("unexpected text after the closing parenthesis of the definition",
+                                      tok.line, tok.col)
             stack.append(node)
         elif tok == ")":
             if not stack:
-                raise PddlSyntaxError("unbalanced ')'", tok.line)
+                raise PddlSyntaxError("unbalanced ')'", tok.line, tok.col)
             node = stack.pop()
             if not stack:
                 result = node
         else:
             if not stack:
-                raise PddlSyntaxError(f"unexpected symbol {tok!r} outside parentheses", tok.line)
+                raise PddlSyntaxError(f"unexpected symbol {tok!r} outside parentheses", tok.line, tok.col)
             stack[-1].append(tok)
     if stack:
-        raise PddlSyntaxError(f"missing ')': the list opened on line {stack[-1].line} is not closed", tokens[-1].line)
+        raise PddlSyntaxError(
+            f"missing ')': the list opened on line {stack[-1].line}, column {stack[-1].col} is not closed",
+            tokens[-1].line, tokens[-1].col)
     assert result is not None
     return result
 
 
-def _line(x: object, default: int | None = None) -> int | None:
-    return getattr(x, "line", default)
+def _at(x: object, default: object = None) -> tuple[int | None, int | None]:
+    if hasattr(x, "line"):
+        return x.line, x.col  # type: ignore[attr-defined]
+    if default is not None and hasattr(default, "line"):
+        return default.line, default.col  # type: ignore[attr-defined]
+    return None, None
 
 
-def _sym(x: object, what: str, line: int | None) -> Sym:
+def _sym(x: object, what: str, ctx: object) -> Sym:
     if not isinstance(x, Sym):
-        raise PddlSyntaxError(f"expected {what}, found a list", _line(x, line))
-    if x in ("(", ")"):
-        raise PddlSyntaxError(f"expected {what}", x.line)
+        raise PddlSyntaxError(f"expected {what}, found a list", *_at(x, ctx))
     return x
 
 
-def _list(x: object, what: str, line: int | None) -> SList:
+def _list(x: object, what: str, ctx: object) -> SList:
     if not isinstance(x, SList):
-        raise PddlSyntaxError(f"expected {what} in parentheses, found {x!r}", _line(x, line))
+        raise PddlSyntaxError(f"expected {what} in parentheses, found {x!r}", *_at(x, ctx))
     return x
+
+
+def _name(x: object, what: str, ctx: object) -> str:
+    s = _sym(x, what, ctx)
+    if s.startswith("?"):
+        raise PddlSyntaxError(f"expected {what}, found the variable {s}", s.line, s.col)
+    return str(s)
 
 
 # --------------------------------------------------------------------------------------------
 # Parsed structures
 # --------------------------------------------------------------------------------------------
 
+# Conditions are tuples: ("atom", pred, args), ("=", a, b), ("not", c), ("and", [c...]),
+# ("or", [c...]), ("imply", c, c), ("forall" | "exists", [(var, type)], c). Effects:
+# ("atom", ...), ("not", atom), ("and", [e...]), ("forall", [(var, type)], e), ("when", c, e),
+# ("cost", term, place) with term a number or (function, args). Types are a name or a tuple of
+# names (``either``).
 
-# plain classes rather than dataclasses: class creation at import is on the start-up path
+TRUE = ("and", [])
 
 
 class PddlAction:
-    """A parsed action: typed parameters, split preconditions and effects."""
+    """A parsed action: typed parameters, a precondition tree and an effect tree."""
 
-    __slots__ = ("name", "parameters", "pre_pos", "pre_neg", "equal", "distinct", "add", "delete")
+    __slots__ = ("name", "parameters", "precondition", "effect", "line", "col")
 
-    def __init__(self, name: str, parameters: list[tuple[str, str | tuple[str, ...]]]) -> None:
+    def __init__(self, name: str, parameters: list[tuple[str, str | tuple[str, ...]]], line=None, col=None) -> None:
         self.name = name
         self.parameters = parameters  # (?name, type or either-tuple)
-        self.pre_pos: list[Fact] = []
-        self.pre_neg: list[Fact] = []
-        self.equal: list[tuple[str, str]] = []
-        self.distinct: list[tuple[str, str]] = []
-        self.add: list[Fact] = []
-        self.delete: list[Fact] = []
+        self.precondition: tuple = TRUE
+        self.effect: tuple = TRUE
+        self.line = line
+        self.col = col
+
+
+class PddlDerived:
+    """A parsed derived predicate rule: ``(:derived (head ?x - t ...) condition)``."""
+
+    __slots__ = ("predicate", "parameters", "condition", "line", "col")
+
+    def __init__(self, predicate: str, parameters, condition: tuple, line=None, col=None) -> None:
+        self.predicate = predicate
+        self.parameters = parameters
+        self.condition = condition
+        self.line = line
+        self.col = col
 
 
 class PddlDomain:
     """A parsed domain (names lower-cased)."""
 
-    __slots__ = ("name", "requirements", "types", "constants", "predicates", "actions")
+    __slots__ = ("name", "requirements", "types", "constants", "predicates", "functions", "actions", "derived")
 
     def __init__(self, name: str) -> None:
         self.name = name
@@ -177,24 +212,38 @@ class PddlDomain:
         self.types: dict[str, str | None] = {}  # type -> parent
         self.constants: list[tuple[str, str]] = []
         self.predicates: dict[str, list[tuple[str, str | tuple[str, ...]]]] = {}
+        self.functions: dict[str, list[tuple[str, str | tuple[str, ...]]]] = {}
         self.actions: list[PddlAction] = []
+        self.derived: list[PddlDerived] = []
 
 
 class PddlProblem:
-    """A parsed problem (names lower-cased)."""
+    """A parsed problem (names lower-cased); ``values`` holds the cost functions of ``:init``."""
 
-    __slots__ = ("name", "domain", "objects", "init", "goal_pos", "goal_neg")
+    __slots__ = ("name", "domain", "objects", "init", "values", "goal", "metric")
 
     def __init__(self, name: str, domain: str) -> None:
         self.name = name
         self.domain = domain
         self.objects: list[tuple[str, str]] = []
-        self.init: list[Fact] = []
-        self.goal_pos: list[Fact] = []
-        self.goal_neg: list[Fact] = []
+        self.init: list[tuple[str, tuple[str, ...]]] = []
+        self.values: dict[tuple[str, tuple[str, ...]], float] = {}
+        self.goal: tuple = TRUE
+        self.metric: bool = False  # (:metric minimize (total-cost)) given
 
 
-def _typed_list(items: Sequence, line: int | None, allow_either: bool = True) -> list[tuple[str, str | tuple[str, ...]]]:
+def _type_of(t: object, ctx: object, allow_either: bool) -> str | tuple[str, ...]:
+    if isinstance(t, SList):
+        if not t or t[0] != "either" or not allow_either:
+            raise PddlSyntaxError("expected a type name or (either ...)", t.line, t.col)
+        typ = tuple(_name(y, "type name", t) for y in t[1:])
+        if not typ:
+            raise PddlSyntaxError("(either) needs at least one type", t.line, t.col)
+        return typ
+    return _name(t, "a type name", ctx)
+
+
+def _typed_list(items: Sequence, ctx: object, allow_either: bool = True) -> list[tuple[str, str | tuple[str, ...]]]:
     """``a b - t c`` -> [(a, t), (b, t), (c, object)]."""
     out: list[tuple[str, str | tuple[str, ...]]] = []
     pending: list[Sym] = []
@@ -203,368 +252,336 @@ def _typed_list(items: Sequence, line: int | None, allow_either: bool = True) ->
         x = items[i]
         if isinstance(x, Sym) and x == "-":
             if i + 1 >= len(items):
-                raise PddlSyntaxError("'-' must be followed by a type", x.line)
-            t = items[i + 1]
-            if isinstance(t, SList):
-                if not t or t[0] != "either" or not allow_either:
-                    raise PddlSyntaxError("expected a type name or (either ...)", t.line)
-                typ: str | tuple[str, ...] = tuple(str(_sym(y, "type name", t.line)) for y in t[1:])
-                if not typ:
-                    raise PddlSyntaxError("(either) needs at least one type", t.line)
-            else:
-                typ = str(t)
+                raise PddlSyntaxError("'-' must be followed by a type", x.line, x.col)
+            typ = _type_of(items[i + 1], x, allow_either)
             if not pending:
-                raise PddlSyntaxError("'-' without names before it", x.line)
+                raise PddlSyntaxError("'-' without names before it", x.line, x.col)
             out.extend((str(p), typ) for p in pending)
             pending = []
             i += 2
             continue
-        pending.append(_sym(x, "a name", line))
+        pending.append(_sym(x, "a name", ctx))
         i += 1
     out.extend((str(p), ROOT_TYPE) for p in pending)
     return out
 
 
-def _atom(x: SList, what: str) -> LiteFact:
-    # parsing builds light facts; ``_to_facts`` turns them into ``Fact`` values unless lite=True
+def _variables(x: object, ctx: object) -> list[tuple[str, str | tuple[str, ...]]]:
+    params = _typed_list(_list(x, "a variable list", ctx), x)
+    for pname, _ in params:
+        if not pname.startswith("?"):
+            raise PddlSyntaxError(f"variable {pname!r} must start with '?'", *_at(x, ctx))
+    return params
+
+
+def _atom(x: SList, what: str) -> tuple:
     if not x:
-        raise PddlSyntaxError(f"empty {what}", x.line)
-    head = _sym(x[0], "a predicate name", x.line)
-    args = tuple(str(_sym(a, "a term", x.line)) for a in x[1:])
-    return LiteFact(str(head), args)
+        raise PddlSyntaxError(f"empty {what}", x.line, x.col)
+    head = _name(x[0], "a predicate name", x)
+    args = tuple(str(_sym(a, "a term", x)) for a in x[1:])
+    return ("atom", head, args)
 
 
-def _to_facts(facts: list) -> list:
-    from logos_shared.facts import Fact
-
-    return [Fact(f[0], f[1]) for f in facts]
-
-
-def _check_construct(head: str, line: int, where: str) -> None:
-    if head in _UNSUPPORTED_CONDITIONS:
-        raise PddlUnsupported(f"'{head}'", f"{_UNSUPPORTED_CONDITIONS[head]} in {where} are not supported", line)
-    if head in _NUMERIC:
-        raise PddlUnsupported(f"'{head}'", f"numeric expressions in {where} are not supported", line)
-
-
-def _condition(x: object, act: PddlAction | None, pos: list, neg: list, where: str, line: int | None) -> None:
-    x = _list(x, "a condition", line)
+def _condition(x: object, ctx: object) -> tuple:
+    """Read a goal description into a condition tree."""
+    x = _list(x, "a condition", ctx)
     if not x:
-        return  # () is the empty condition
+        return TRUE
     head = x[0]
     if isinstance(head, SList):
-        raise PddlSyntaxError("a condition must start with a name", x.line)
-    _check_construct(head, x.line, where)
-    if head == "and":
-        for y in x[1:]:
-            _condition(y, act, pos, neg, where, x.line)
-    elif head == "not":
+        raise PddlSyntaxError("a condition must start with a name", x.line, x.col)
+    if head in ("and", "or"):
+        return (str(head), [_condition(y, x) for y in x[1:]])
+    if head == "not":
         if len(x) != 2:
-            raise PddlSyntaxError("(not ...) takes exactly one condition", x.line)
-        inner = _list(x[1], "a negated atom", x.line)
-        if not inner:
-            raise PddlSyntaxError("empty negated condition", x.line)
-        ih = inner[0]
-        if isinstance(ih, Sym):
-            _check_construct(ih, inner.line, where)
-            if ih in ("and", "not"):
-                raise PddlUnsupported(f"'(not ({ih} ...))'", f"only negated atoms are supported in {where}", inner.line)
-        if ih == "=":
-            if act is None:
-                raise PddlUnsupported("'='", f"equality is not supported in {where}", inner.line)
-            act.distinct.append(_eq_pair(inner))
-        else:
-            neg.append(_atom(inner, "atom"))
-    elif head == "=":
-        if act is None:
-            raise PddlUnsupported("'='", f"equality is not supported in {where}", x.line)
-        act.equal.append(_eq_pair(x))
-    else:
-        pos.append(_atom(x, "atom"))
+            raise PddlSyntaxError("(not ...) takes exactly one condition", x.line, x.col)
+        return ("not", _condition(x[1], x))
+    if head == "imply":
+        if len(x) != 3:
+            raise PddlSyntaxError("(imply A B) takes exactly two conditions", x.line, x.col)
+        return ("imply", _condition(x[1], x), _condition(x[2], x))
+    if head in ("forall", "exists"):
+        if len(x) != 3:
+            raise PddlSyntaxError(f"({head} (VARIABLES) CONDITION) takes a variable list and a condition",
+                                  x.line, x.col)
+        return (str(head), _variables(x[1], x), _condition(x[2], x))
+    if head == "=":
+        if len(x) != 3:
+            raise PddlSyntaxError("(= a b) takes exactly two terms", x.line, x.col)
+        a, b = x[1], x[2]
+        if isinstance(a, SList) or isinstance(b, SList):
+            raise PddlUnsupported("'=' on numeric expressions", "numeric fluents beyond action costs are not supported",
+                                  x.line, x.col)
+        return ("=", str(_sym(a, "a term", x)), str(_sym(b, "a term", x)))
+    if head in _NUMERIC_CONDITIONS:
+        raise PddlUnsupported(f"'{head}'", "numeric conditions are not supported", x.line, x.col)
+    if head == "preference":
+        raise PddlUnsupported("'preference'", "preferences are not supported", x.line, x.col)
+    if head == "when":
+        raise PddlSyntaxError("'when' is an effect, not a condition", x.line, x.col)
+    return _atom(x, "atom")
 
 
-def _eq_pair(x: SList) -> tuple[str, str]:
-    if len(x) != 3:
-        raise PddlSyntaxError("(= a b) takes exactly two terms", x.line)
-    return (str(_sym(x[1], "a term", x.line)), str(_sym(x[2], "a term", x.line)))
-
-
-def _effect(x: object, act: PddlAction, line: int | None) -> None:
-    x = _list(x, "an effect", line)
+def _effect(x: object, ctx: object, conditional: bool = False) -> tuple:
+    """Read an effect into an effect tree."""
+    x = _list(x, "an effect", ctx)
     if not x:
-        return
+        return TRUE
     head = x[0]
     if isinstance(head, SList):
-        raise PddlSyntaxError("an effect must start with a name", x.line)
-    _check_construct(head, x.line, "effects")
+        raise PddlSyntaxError("an effect must start with a name", x.line, x.col)
     if head == "and":
-        for y in x[1:]:
-            _effect(y, act, x.line)
-    elif head == "not":
+        return ("and", [_effect(y, x, conditional) for y in x[1:]])
+    if head == "not":
         if len(x) != 2:
-            raise PddlSyntaxError("(not ...) takes exactly one atom", x.line)
-        inner = _list(x[1], "a deleted atom", x.line)
-        if inner and isinstance(inner[0], Sym):
-            _check_construct(inner[0], inner.line, "effects")
-        act.delete.append(_atom(inner, "atom"))
-    else:
-        act.add.append(_atom(x, "atom"))
+            raise PddlSyntaxError("(not ...) takes exactly one atom", x.line, x.col)
+        inner = _list(x[1], "a deleted atom", x)
+        if inner and inner[0] in ("and", "not", "or", "when", "forall", "exists", "imply"):
+            raise PddlSyntaxError(f"(not ({inner[0]} ...)) is not an effect: only atoms can be deleted",
+                                  inner.line, inner.col)
+        return ("not", _atom(inner, "atom"))
+    if head == "forall":
+        if len(x) != 3:
+            raise PddlSyntaxError("(forall (VARIABLES) EFFECT) takes a variable list and an effect", x.line, x.col)
+        return ("forall", _variables(x[1], x), _effect(x[2], x, True))
+    if head == "when":
+        if len(x) != 3:
+            raise PddlSyntaxError("(when CONDITION EFFECT) takes a condition and an effect", x.line, x.col)
+        return ("when", _condition(x[1], x), _effect(x[2], x, True))
+    if head == "increase":
+        if len(x) != 3:
+            raise PddlSyntaxError("(increase (total-cost) N) takes a function and a value", x.line, x.col)
+        target = x[1]
+        if not (isinstance(target, SList) and len(target) == 1 and target[0] == COST_FUNCTION):
+            raise PddlUnsupported("'increase'", "numeric fluents beyond action costs are not supported: only "
+                                  "(increase (total-cost) ...) is", x.line, x.col)
+        if conditional:
+            raise PddlUnsupported("conditional action cost", "(increase (total-cost) ...) under 'when' or "
+                                  "'forall' is not supported", x.line, x.col)
+        return ("cost", _cost_term(x[2], x), (x.line, x.col))
+    if head in _NUMERIC_EFFECTS:
+        raise PddlUnsupported(f"'{head}'", "numeric effects beyond (increase (total-cost) ...) are not supported",
+                              x.line, x.col)
+    return _atom(x, "atom")
 
 
-def _requirements(items: Sequence, line: int) -> list[str]:
+def _number(s: str) -> float | None:
+    try:
+        return float(s)
+    except ValueError:
+        return None
+
+
+def _cost_term(t: object, ctx: object) -> float | tuple[str, tuple[str, ...]]:
+    if isinstance(t, Sym):
+        value = _number(t)
+        if value is None:
+            raise PddlSyntaxError(f"expected a number or a cost function, found {t!r}", t.line, t.col)
+        if value < 0:
+            raise PddlUnsupported("negative action cost", "action costs must not be negative", t.line, t.col)
+        return value
+    t = _list(t, "a cost", ctx)
+    if not t or t[0] in ("+", "-", "*", "/"):
+        raise PddlUnsupported("arithmetic in action costs", "a cost is a number or a function term", *_at(t, ctx))
+    return (_name(t[0], "a function name", t), tuple(str(_sym(a, "a term", t)) for a in t[1:]))
+
+
+def _requirements(items: Sequence, ctx: object) -> list[str]:
     reqs = []
     for r in items:
-        r = _sym(r, "a requirement", line)
+        r = _sym(r, "a requirement", ctx)
         if r in UNSUPPORTED_REQUIREMENTS:
-            raise PddlUnsupported(f"requirement {r}", UNSUPPORTED_REQUIREMENTS[r], r.line)
+            raise PddlUnsupported(f"requirement {r}", UNSUPPORTED_REQUIREMENTS[r], r.line, r.col)
         if r not in SUPPORTED_REQUIREMENTS:
-            raise PddlUnsupported(f"requirement {r}", "unknown requirement", r.line)
+            raise PddlUnsupported(f"requirement {r}", "unknown requirement", r.line, r.col)
         reqs.append(str(r))
     return reqs
 
 
 def _header(tree: SList, kind: str) -> str:
     if len(tree) < 2 or tree[0] != "define":
-        raise PddlSyntaxError("expected '(define ...)'", tree.line)
-    head = _list(tree[1], f"({kind} NAME)", tree.line)
+        raise PddlSyntaxError("expected '(define ...)'", tree.line, tree.col)
+    head = _list(tree[1], f"({kind} NAME)", tree)
     if len(head) != 2 or head[0] != kind:
-        raise PddlSyntaxError(f"expected ({kind} NAME)", head.line)
-    return str(_sym(head[1], f"the {kind} name", head.line))
+        raise PddlSyntaxError(f"expected ({kind} NAME)", head.line, head.col)
+    return _name(head[1], f"the {kind} name", head)
 
 
-def parse_domain(text: str, *, lite: bool = False) -> PddlDomain:
-    """Parse a PDDL domain definition (``lite``: facts as ``LiteFact``, for the command line)."""
+def parse_domain(text: str) -> PddlDomain:
+    """Parse a PDDL domain definition."""
     tree = parse_sexpr(text)
     dom = PddlDomain(_header(tree, "domain"))
     for sec in tree[2:]:
-        sec = _list(sec, "a domain section", tree.line)
+        sec = _list(sec, "a domain section", tree)
         if not sec or not isinstance(sec[0], Sym):
-            raise PddlSyntaxError("expected a section keyword such as :predicates", sec.line)
+            raise PddlSyntaxError("expected a section keyword such as :predicates", sec.line, sec.col)
         key = sec[0]
         if key == ":requirements":
-            dom.requirements += _requirements(sec[1:], sec.line)
+            dom.requirements += _requirements(sec[1:], sec)
         elif key == ":types":
-            for name, parent in _typed_list(sec[1:], sec.line, allow_either=False):
-                dom.types[name] = None if name == ROOT_TYPE else parent
+            for name, parent in _typed_list(sec[1:], sec, allow_either=False):
+                dom.types[name] = None if name == ROOT_TYPE else parent  # type: ignore[assignment]
         elif key == ":constants":
-            dom.constants += _typed_list(sec[1:], sec.line, allow_either=False)  # type: ignore[arg-type]
+            dom.constants += _typed_list(sec[1:], sec, allow_either=False)  # type: ignore[arg-type]
         elif key == ":predicates":
             for p in sec[1:]:
-                p = _list(p, "a predicate declaration", sec.line)
+                p = _list(p, "a predicate declaration", sec)
                 if not p:
-                    raise PddlSyntaxError("empty predicate declaration", p.line)
-                name = str(_sym(p[0], "a predicate name", p.line))
-                dom.predicates[name] = _typed_list(p[1:], p.line)
+                    raise PddlSyntaxError("empty predicate declaration", p.line, p.col)
+                dom.predicates[_name(p[0], "a predicate name", p)] = _typed_list(p[1:], p)
+        elif key == ":functions":
+            _functions(dom, sec)
         elif key == ":action":
             dom.actions.append(_action(sec))
-        elif key == ":functions":
-            raise PddlUnsupported("section :functions", "numeric fluents are not supported", sec.line)
         elif key == ":derived":
-            raise PddlUnsupported("section :derived", "derived predicates (axioms) are not supported", sec.line)
+            if len(sec) != 3:
+                raise PddlSyntaxError("expected (:derived (PREDICATE ?x ...) CONDITION)", sec.line, sec.col)
+            head = _list(sec[1], "the derived predicate", sec)
+            if not head:
+                raise PddlSyntaxError("empty derived predicate", head.line, head.col)
+            params = _typed_list(head[1:], head)
+            for pname, _ in params:
+                if not pname.startswith("?"):
+                    raise PddlSyntaxError(f"parameter {pname!r} must start with '?'", head.line, head.col)
+            dom.derived.append(PddlDerived(_name(head[0], "a predicate name", head), params,
+                                           _condition(sec[2], sec), sec.line, sec.col))
         elif key == ":durative-action":
-            raise PddlUnsupported("section :durative-action", "durative actions (temporal planning) are not supported", sec.line)
+            raise PddlUnsupported("section :durative-action", "durative actions (temporal planning) are not supported",
+                                  sec.line, sec.col)
         elif key == ":constraints":
-            raise PddlUnsupported("section :constraints", "trajectory constraints are not supported", sec.line)
+            raise PddlUnsupported("section :constraints", "trajectory constraints are not supported", sec.line, sec.col)
         else:
-            raise PddlSyntaxError(f"unknown domain section {key!r}", key.line)
-    if not lite:
-        for act in dom.actions:
-            act.pre_pos = _to_facts(act.pre_pos)
-            act.pre_neg = _to_facts(act.pre_neg)
-            act.add = _to_facts(act.add)
-            act.delete = _to_facts(act.delete)
+            raise PddlSyntaxError(f"unknown domain section {key!r}", key.line, key.col)
     return dom
+
+
+def _functions(dom: PddlDomain, sec: SList) -> None:
+    """``(:functions (total-cost) - number (road-length ?a ?b - place) - number)``."""
+    items = sec[1:]
+    i = 0
+    while i < len(items):
+        f = _list(items[i], "a function declaration", sec)
+        if not f:
+            raise PddlSyntaxError("empty function declaration", f.line, f.col)
+        i += 1
+        if i < len(items) and isinstance(items[i], Sym) and items[i] == "-":
+            if i + 1 >= len(items) or items[i + 1] != "number":
+                where = items[i + 1] if i + 1 < len(items) else items[i]
+                raise PddlUnsupported("object fluents", "object fluents are not supported: only numeric (cost) "
+                                      "functions are", *_at(where, sec))
+            i += 2
+        dom.functions[_name(f[0], "a function name", f)] = _typed_list(f[1:], f)
 
 
 def _action(sec: SList) -> PddlAction:
     if len(sec) < 2:
-        raise PddlSyntaxError(":action needs a name", sec.line)
-    act = PddlAction(str(_sym(sec[1], "an action name", sec.line)), [])
+        raise PddlSyntaxError(":action needs a name", sec.line, sec.col)
+    act = PddlAction(_name(sec[1], "an action name", sec), [], sec.line, sec.col)
     i = 2
     seen = set()
     while i < len(sec):
-        key = _sym(sec[i], "an action keyword (:parameters, :precondition, :effect)", sec.line)
+        key = _sym(sec[i], "an action keyword (:parameters, :precondition, :effect)", sec)
         if i + 1 >= len(sec):
-            raise PddlSyntaxError(f"{key} needs a value", key.line)
+            raise PddlSyntaxError(f"{key} needs a value", key.line, key.col)
         val = sec[i + 1]
         if key in seen:
-            raise PddlSyntaxError(f"{key} given twice in action {act.name}", key.line)
+            raise PddlSyntaxError(f"{key} given twice in action {act.name}", key.line, key.col)
         seen.add(key)
         if key == ":parameters":
-            act.parameters = _typed_list(_list(val, "a parameter list", key.line), key.line)
+            act.parameters = _typed_list(_list(val, "a parameter list", key), key)
             for pname, _ in act.parameters:
                 if not pname.startswith("?"):
-                    raise PddlSyntaxError(f"parameter {pname!r} must start with '?'", key.line)
+                    raise PddlSyntaxError(f"parameter {pname!r} must start with '?'", key.line, key.col)
         elif key == ":precondition":
-            _condition(val, act, act.pre_pos, act.pre_neg, "preconditions", key.line)
+            act.precondition = _condition(val, key)
         elif key == ":effect":
-            _effect(val, act, key.line)
+            act.effect = _effect(val, key)
         else:
-            raise PddlSyntaxError(f"unknown action keyword {key!r}", key.line)
+            raise PddlSyntaxError(f"unknown action keyword {key!r}", key.line, key.col)
         i += 2
     return act
 
 
-def parse_problem(text: str, *, lite: bool = False) -> PddlProblem:
-    """Parse a PDDL problem definition (``lite``: facts as ``LiteFact``, for the command line)."""
+def parse_problem(text: str) -> PddlProblem:
+    """Parse a PDDL problem definition."""
     tree = parse_sexpr(text)
     prob = PddlProblem(_header(tree, "problem"), "")
     has_goal = False
     for sec in tree[2:]:
-        sec = _list(sec, "a problem section", tree.line)
+        sec = _list(sec, "a problem section", tree)
         if not sec or not isinstance(sec[0], Sym):
-            raise PddlSyntaxError("expected a section keyword such as :init", sec.line)
+            raise PddlSyntaxError("expected a section keyword such as :init", sec.line, sec.col)
         key = sec[0]
         if key == ":domain":
             if len(sec) != 2:
-                raise PddlSyntaxError("expected (:domain NAME)", sec.line)
-            prob.domain = str(_sym(sec[1], "the domain name", sec.line))
+                raise PddlSyntaxError("expected (:domain NAME)", sec.line, sec.col)
+            prob.domain = _name(sec[1], "the domain name", sec)
         elif key == ":requirements":
-            _requirements(sec[1:], sec.line)
+            _requirements(sec[1:], sec)
         elif key == ":objects":
-            prob.objects += _typed_list(sec[1:], sec.line, allow_either=False)  # type: ignore[arg-type]
+            prob.objects += _typed_list(sec[1:], sec, allow_either=False)  # type: ignore[arg-type]
         elif key == ":init":
             for x in sec[1:]:
-                x = _list(x, "an initial fact", sec.line)
-                if x and x[0] == "=":
-                    raise PddlUnsupported("'=' in :init", "numeric fluents are not supported", x.line)
-                if x and x[0] in ("not", "at"):
-                    if x[0] == "not":
-                        continue  # closed world: negative facts are implied
-                    if len(x) == 3 and isinstance(x[1], Sym) and x[1].replace(".", "", 1).isdigit():
-                        raise PddlUnsupported("timed initial literal", "timed initial literals are not supported", x.line)
-                prob.init.append(_atom(x, "initial fact"))
+                _init_entry(prob, _list(x, "an initial fact", sec))
         elif key == ":goal":
             if len(sec) != 2:
-                raise PddlSyntaxError("expected (:goal CONDITION)", sec.line)
-            _condition(sec[1], None, prob.goal_pos, prob.goal_neg, "the goal", sec.line)
+                raise PddlSyntaxError("expected (:goal CONDITION)", sec.line, sec.col)
+            prob.goal = _condition(sec[1], sec)
             has_goal = True
         elif key == ":metric":
-            raise PddlUnsupported("section :metric", "plan metrics need numeric fluents, which are not supported", sec.line)
+            if (len(sec) == 3 and sec[1] == "minimize" and isinstance(sec[2], SList) and len(sec[2]) == 1
+                    and sec[2][0] == COST_FUNCTION):
+                prob.metric = True
+            else:
+                raise PddlUnsupported("section :metric", "only (:metric minimize (total-cost)) is supported",
+                                      sec.line, sec.col)
         elif key == ":constraints":
-            raise PddlUnsupported("section :constraints", "trajectory constraints are not supported", sec.line)
+            raise PddlUnsupported("section :constraints", "trajectory constraints are not supported", sec.line, sec.col)
         else:
-            raise PddlSyntaxError(f"unknown problem section {key!r}", key.line)
+            raise PddlSyntaxError(f"unknown problem section {key!r}", key.line, key.col)
     if not has_goal:
-        raise PddlSyntaxError("the problem has no :goal", tree.line)
-    if not lite:
-        prob.init = _to_facts(prob.init)
-        prob.goal_pos = _to_facts(prob.goal_pos)
-        prob.goal_neg = _to_facts(prob.goal_neg)
+        raise PddlSyntaxError("the problem has no :goal", tree.line, tree.col)
     return prob
 
 
-# --------------------------------------------------------------------------------------------
-# Conversion to the domain model
-# --------------------------------------------------------------------------------------------
+def _init_entry(prob: PddlProblem, x: SList) -> None:
+    if x and x[0] == "=":
+        if len(x) != 3 or not isinstance(x[1], SList) or not isinstance(x[2], Sym) or _number(x[2]) is None:
+            raise PddlUnsupported("'=' in :init", "only numeric values of cost functions, as (= (f a b) 5), "
+                                  "are supported", x.line, x.col)
+        f = x[1]
+        if not f:
+            raise PddlSyntaxError("empty function term", f.line, f.col)
+        key = (_name(f[0], "a function name", f), tuple(_name(a, "an object", f) for a in f[1:]))
+        prob.values[key] = float(_number(x[2]))  # type: ignore[arg-type]
+        return
+    if x and x[0] == "not":
+        return  # closed world: negative facts are implied
+    if x and x[0] == "at" and len(x) == 3 and isinstance(x[1], Sym) and _number(x[1]) is not None:
+        raise PddlUnsupported("timed initial literal", "timed initial literals are not supported", x.line, x.col)
+    atom = _atom(x, "initial fact")
+    for a in atom[2]:
+        if a.startswith("?"):
+            raise PddlSyntaxError(f"an initial fact must be ground, found the variable {a}", x.line, x.col)
+    prob.init.append((atom[1], atom[2]))
 
 
 def to_model(domain: PddlDomain, problem: PddlProblem, *, lite: bool = False) -> tuple[DomainModel, Goal]:
-    """Combine a parsed domain and problem into a ``DomainModel`` and ``Goal``.
+    """Combine a parsed domain and problem into a ``DomainModel`` and ``Goal`` (see ``normalize``).
 
-    With ``lite`` (both parsed with ``lite=True``) the result is built from the light stand-ins of
-    ``_lite``, which only the command line uses.
+    With ``lite`` the result is built from the light stand-ins of ``_lite``, which the command line
+    uses; those alone carry the compiled ADL constructs (conditional effects, axioms, per-action
+    cost terms). Without it, a domain using them raises ``PddlUnsupported``: the domain model
+    exchanged with the HCG holds STRIPS schemas with a fixed cost.
     """
-    if lite:
-        from logos_sophia.planning._lite import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
-        from logos_sophia.planning._lite import LiteFact as Fact
-    else:
-        from logos_shared.domain import DomainModel, Entity, Goal, Parameter, Predicate, Schema, TypeDef
-        from logos_shared.facts import Fact
-    if problem.domain and problem.domain != domain.name:
-        raise PddlError(f"problem {problem.name!r} is for domain {problem.domain!r}, not {domain.name!r}")
-    types: dict[str, str | None] = {ROOT_TYPE: None}
-    for name, parent in domain.types.items():
-        if name != ROOT_TYPE:
-            types[name] = parent
-    for name, parent in list(types.items()):
-        if parent is not None and parent not in types:
-            types[parent] = ROOT_TYPE  # an undeclared parent type is a subtype of object
+    from logos_sophia.planning.normalize import compile_model
 
-    entities: dict[str, str] = {}
-    for name, typ in list(domain.constants) + list(problem.objects):
-        if typ not in types:
-            raise PddlError(f"object {name!r} has undeclared type {typ!r}")
-        entities[name] = typ
-
-    def ancestors(t: str) -> list[str]:
-        out = []
-        seen = set()
-        while t is not None and t not in seen:
-            seen.add(t)
-            out.append(t)
-            t = types.get(t)
-        return out
-
-    extra_preds: dict[str, tuple[str, ...]] = {}
-
-    def param_type(t: str | tuple[str, ...]) -> tuple[str, str | None]:
-        """(type for the model, name of the either-predicate or None)."""
-        if isinstance(t, str):
-            return t, None
-        if len(t) == 1:
-            return t[0], None
-        pname = "either_" + "_".join(sorted(set(t)))
-        extra_preds[pname] = t
-        return ROOT_TYPE, pname
-
-    predicates = []
-    for name, params in domain.predicates.items():
-        ps = []
-        for k, (_, t) in enumerate(params):
-            mt = t if isinstance(t, str) else (t[0] if len(t) == 1 else ROOT_TYPE)
-            ps.append(Parameter(f"?a{k}", mt))
-        predicates.append(Predicate(name, tuple(ps)))
-
-    schemas = []
-    for act in domain.actions:
-        params = []
-        pre = list(act.pre_pos)
-        names = set()
-        for pname, t in act.parameters:
-            if pname in names:
-                raise PddlError(f"action {act.name!r} declares parameter {pname} twice")
-            names.add(pname)
-            mt, either = param_type(t)
-            params.append(Parameter(pname, mt))
-            if either is not None:
-                pre.append(Fact(either, (pname,)))
-        schemas.append(
-            Schema(
-                name=act.name,
-                parameters=tuple(params),
-                requires=tuple(dict.fromkeys(pre)),
-                requires_not=tuple(dict.fromkeys(act.pre_neg)),
-                causes=tuple(dict.fromkeys(act.add)),
-                deletes=tuple(dict.fromkeys(act.delete)),
-                distinct=tuple(act.distinct),
-                equal=tuple(act.equal),
-            )
-        )
-    facts = list(dict.fromkeys(problem.init))
-    for pname, members in extra_preds.items():
-        if pname in domain.predicates:
-            raise PddlError(f"predicate name {pname!r} clashes with the compiled (either ...) type")
-        predicates.append(Predicate(pname, (Parameter("?x", ROOT_TYPE),)))
-        wanted = set(members)
-        for ent, typ in entities.items():
-            if wanted & set(ancestors(typ)):
-                facts.append(Fact(pname, (ent,)))
-    model = DomainModel(
-        name=domain.name,
-        types=tuple(TypeDef(n, p) for n, p in types.items()),
-        predicates=tuple(predicates),
-        schemas=tuple(schemas),
-        entities=tuple(Entity(n, t) for n, t in entities.items()),
-        facts=tuple(facts),
-    )
-    goal = Goal(tuple(dict.fromkeys(problem.goal_pos)), tuple(dict.fromkeys(problem.goal_neg)))
-    return model, goal
+    return compile_model(domain, problem, lite=lite)
 
 
 def loads(domain_text: str, problem_text: str, *, lite: bool = False) -> tuple[DomainModel, Goal]:
     """Parse PDDL domain and problem text into a model and goal."""
-    return to_model(parse_domain(domain_text, lite=lite), parse_problem(problem_text, lite=lite), lite=lite)
+    return to_model(parse_domain(domain_text), parse_problem(problem_text), lite=lite)
 
 
 def load(
@@ -583,15 +600,21 @@ def load(
 # --------------------------------------------------------------------------------------------
 
 
-def plan_to_ipc(steps: object) -> str:
-    """IPC plan text: one ``(action arg ...)`` per line and a ``; cost = N (unit cost)`` line."""
+def plan_to_ipc(steps: object, cost: float | None = None) -> str:
+    """IPC plan text: one ``(action arg ...)`` per line, then ``; cost = N (unit cost)``, or
+    ``; cost = N (general cost)`` when ``cost`` (the plan's cost under the domain's action costs)
+    is given."""
     seq = getattr(steps, "steps", steps)
-    lines = []
-    for st in seq:
-        parts = [st.schema, *st.args]
-        lines.append("(" + " ".join(parts) + ")")
-    lines.append(f"; cost = {len(lines)} (unit cost)")
+    lines = ["(" + " ".join((st.schema, *st.args)) + ")" for st in seq]
+    lines.append(cost_line(len(lines), cost))
     return "\n".join(lines) + "\n"
+
+
+def cost_line(length: int, cost: float | None = None) -> str:
+    """The plan file's last line: its length as unit cost, or its general cost."""
+    if cost is None:
+        return f"; cost = {length} (unit cost)"
+    return f"; cost = {int(cost) if float(cost).is_integer() else cost} (general cost)"
 
 
 def parse_ipc_plan(text: str) -> list[tuple[str, tuple[str, ...]]]:

@@ -8,7 +8,7 @@ from collections.abc import Iterable
 from logos_shared.domain import DomainModel, Goal
 from logos_shared.facts import Fact
 
-from logos_sophia.planning.grounding import GroundingFailure, Task, ground
+from logos_sophia.planning.grounding import GroundingFailure, GroundingInterrupted, Task, ground
 from logos_sophia.planning.plan import (
     LimitReached,
     PlanFound,
@@ -61,7 +61,12 @@ def solve(
     if not isinstance(goal, Goal):
         goal = Goal(facts=tuple(goal))
     deadline = None if time_limit is None else t0 + time_limit
-    task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas)
+    try:
+        task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas,
+                      deadline=deadline)
+    except GroundingInterrupted:
+        t1 = time.perf_counter()
+        return LimitReached("time", SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
     t1 = time.perf_counter()
     if isinstance(task, GroundingFailure):
         stats = SearchStats(grounding_s=t1 - t0, total_s=t1 - t0)

@@ -37,29 +37,76 @@ class RelaxedPlanHeuristic:
     of the state) and ``last_plan`` holds the relaxed plan's operators.
     """
 
-    def __init__(self, task: Task, additive: bool = False) -> None:
-        n = task.num_ops
+    def __init__(self, task: Task, additive: bool = False, unit_costs: bool = False) -> None:
+        costs = [1.0] * task.num_ops if unit_costs else task.costs
+        pre, add = task.pre, task.add
+        # a general task is relaxed into unary rules: each operator, each of its conditional
+        # effects (the operator's precondition plus the effect's condition) and each axiom
+        # (cost 0); ``owner`` maps a rule to its operator (-1 for axioms). Negated derived facts
+        # are taken as reachable (a safe relaxation), so the relaxation never cuts a real plan.
+        self.general = task.general
+        self.owner: list[int] | None = None
+        self.always: frozenset[int] = frozenset()
+        self.task_pre = task.pre
+        if task.general:
+            rpre, radd, rcost, owner = list(pre), list(add), list(costs), list(range(task.num_ops))
+            for o, effects in enumerate(task.cond):  # type: ignore[arg-type]
+                for c, a, _ in effects:
+                    rpre.append(pre[o] | c)
+                    radd.append(a)
+                    rcost.append(costs[o])
+                    owner.append(o)
+            if task.axioms is not None:
+                for rules, _, nots in task.axioms.strata:
+                    for head, body in rules:
+                        rpre.append(frozenset(body))
+                        radd.append(frozenset((head,)))
+                        rcost.append(0.0)
+                        owner.append(-1)
+                self.always = frozenset(nf for _, _, nots in task.axioms.strata for _, nf in nots)
+            pre, add, costs = rpre, radd, rcost
+            self.owner = owner
+            self.num_ops = task.num_ops
+        n = len(pre)
         nf = len(task.facts)
-        self.pre_count = [len(p) for p in task.pre]
+        self.pre_count = [len(p) for p in pre]
         pre_of: list[list[int]] = [[] for _ in range(nf)]
         for o in range(n):
-            for f in task.pre[o]:
+            for f in pre[o]:
                 pre_of[f].append(o)
         self.pre_of = [tuple(x) for x in pre_of]
-        self.add_lists = [tuple(sorted(a)) for a in task.add]
-        self.pre_lists = [tuple(p) for p in task.pre]
-        self.no_pre = tuple(o for o in range(n) if not task.pre[o])
+        self.add_lists = [tuple(sorted(a)) for a in add]
+        self.pre_lists = [tuple(p) for p in pre]
+        self.no_pre = tuple(o for o in range(n) if not pre[o])
         self.goal = task.goal
-        self.costs = task.costs
-        self.unit = all(c == 1.0 for c in task.costs)
+        self.costs = costs
+        self.unit = all(c == 1.0 for c in costs)
         self.additive = additive
         self.last_supporter: dict[int, int] = {}
         self.last_plan: set[int] = set()
 
     def evaluate(self, state: frozenset[int]):
         """Return ``(h, preferred, applicable)``; ``h`` is None at a (relaxed) dead end."""
+        if self.general:
+            return self._evaluate_general(state)
         if self.additive:
             return self._evaluate_additive(state)
+        return self._evaluate_layered(state)
+
+    def _evaluate_general(self, state: frozenset[int]):
+        relaxed = state | self.always
+        h, marked, triggered = (self._evaluate_additive if self.additive else self._evaluate_layered)(relaxed)
+        num_ops, pre, owner = self.num_ops, self.task_pre, self.owner
+        applicable = [o for o in triggered if o < num_ops and pre[o] <= state]
+        if h is None or h == 0:
+            return h, (), applicable
+        ops = {owner[r] for r in self.last_plan if owner[r] >= 0}  # type: ignore[index]
+        self.last_plan = ops
+        h = len(ops) if self.unit else sum(self.costs[o] for o in ops)
+        app = set(applicable)
+        return h, [o for o in ops if o in app], applicable
+
+    def _evaluate_layered(self, state: frozenset[int]):
         goal = self.goal
         pre_of = self.pre_of
         add_lists = self.add_lists
@@ -380,6 +427,7 @@ def greedy_search(
     node_limit: int | None = None,
     boost: int = 1000,
     landmarks: bool = True,
+    unit_costs: bool = False,
 ) -> SearchOutcome:
     """Lazy GBFS with the FF heuristic (and, with ``landmarks``, landmark counting) and preferred
     operators: one open list of all successors and one of preferred successors per heuristic,
@@ -389,16 +437,21 @@ def greedy_search(
     ``FIRST_PHASE_EXPANSIONS`` expansions (enough for most tasks). If that does not settle the
     task, the search starts over with the relaxed plans of the additive heuristic and a lookahead
     (as in YAHSP) that follows each evaluated state's relaxed plan as far as it applies; this
-    second phase runs to completion (or the limits). Expansion counts add up over both phases."""
-    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal else None
+    second phase runs to completion (or the limits). Expansion counts add up over both phases.
+
+    ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
+    search does). On a general task (conditional effects, axioms) landmarks and the lookahead
+    are left out."""
+    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal and not task.general else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
-        return _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, node_limit, boost, False)
-    first = _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, first_limit, boost, False)
+        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False)
+    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False)
     if first.status != "nodes":
         return first
     rest = None if node_limit is None else node_limit - first.expanded
-    second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True), lmh, deadline, rest, boost, True)
+    second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True, unit_costs=unit_costs), lmh, deadline, rest,
+                   boost, not task.general)
     return SearchOutcome(
         second.status,
         second.plan,
@@ -424,6 +477,7 @@ def _gbfs(
     costs = task.costs
     unit = heur.unit
     init = task.init
+    successor = task.successor if task.general else None
     parents: dict[frozenset[int], tuple | None] = {init: None}
     h0, pref0, app0 = evaluate(init)
     if goal <= init:
@@ -485,7 +539,7 @@ def _gbfs(
             break
         _, _, parent, o, pacc = pop(queues[qi])
         prio[qi] += 1
-        state = (parent - dele[o]) | add[o]
+        state = (parent - dele[o]) | add[o] if successor is None else successor(parent, o)
         if state in parents:
             continue
         parents[state] = (parent, o)
@@ -579,13 +633,14 @@ def _extract(parents: dict, state) -> list[int]:
 
 def shorten(task: Task, plan: list[int]) -> list[int]:
     """Remove state loops, then greedily eliminate redundant actions; the result stays valid."""
-    pre, add, dele, goal = task.pre, task.add, task.dele, task.goal
+    pre, goal = task.pre, task.goal
+    successor = task.successor
 
     def states_of(p: list[int]) -> list[frozenset[int]]:
         s = task.init
         out = [s]
         for o in p:
-            s = (s - dele[o]) | add[o]
+            s = successor(s, o)
             out.append(s)
         return out
 
@@ -618,7 +673,7 @@ def shorten(task: Task, plan: list[int]) -> list[int]:
         for j in range(i + 1, len(plan)):
             o = plan[j]
             if pre[o] <= s:
-                s = (s - dele[o]) | add[o]
+                s = successor(s, o)
                 kept.append(o)
         if goal <= s:
             plan = plan[:i] + kept
