@@ -176,3 +176,32 @@ def test_grounding_stops_at_its_deadline():
                                "(:init (controls s a)) (:goal (all-on)))", lite=True)
     with pytest.raises(GroundingInterrupted):
         ground(model, goal, deadline=time.perf_counter() - 1.0)
+
+
+def test_anytime_improves_on_the_first_plan(tmp_path, validate_bin):
+    # the first plan drives s -> t (10); the improving searches find s -> m -> t (5)
+    (tmp_path / "d.pddl").write_text(ROADS)
+    (tmp_path / "p.pddl").write_text(ROADS_PROBLEM)
+    first = run_cli(tmp_path / "d.pddl", tmp_path / "p.pddl", tmp_path / "first")
+    assert first.returncode == 0, first.stderr
+    assert (tmp_path / "first").read_text().splitlines() == ["(drive s t)", "; cost = 10 (general cost)"]
+    better = run_cli(tmp_path / "d.pddl", tmp_path / "p.pddl", tmp_path / "better", "--anytime")
+    assert better.returncode == 0, better.stderr
+    assert (tmp_path / "better").read_text().splitlines() == ["(drive s m)", "(drive m t)", "; cost = 5 (general cost)"]
+    assert "Plan valid" in val(validate_bin, tmp_path / "d.pddl", tmp_path / "p.pddl", tmp_path / "better")
+
+
+def test_optimal_cli_on_a_cost_domain(tmp_path, validate_bin):
+    (tmp_path / "d.pddl").write_text(ROADS)
+    (tmp_path / "p.pddl").write_text(ROADS_PROBLEM)
+    proc = run_cli(tmp_path / "d.pddl", tmp_path / "p.pddl", tmp_path / "plan", "--optimal")
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "plan").read_text().splitlines()[-1] == "; cost = 5 (general cost)"
+    assert "Plan valid" in val(validate_bin, tmp_path / "d.pddl", tmp_path / "p.pddl", tmp_path / "plan")
+
+
+def test_memory_limit_stops_the_search(tmp_path):
+    domain, problem = ADL_DIR / "psr-middle" / "domain.pddl", ADL_DIR / "psr-middle" / "p01-s17-n2-l2-f30.pddl"
+    proc = run_cli(domain, problem, tmp_path / "plan", "--memory-limit", "1")
+    assert proc.returncode == 2 and "limit reached: memory" in proc.stderr
+    assert not (tmp_path / "plan").exists()

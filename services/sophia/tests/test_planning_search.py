@@ -84,3 +84,16 @@ def test_optimal_search_solves_sussman_in_six(make_blocks):
     result = solve(model, goal, quality="optimal")
     assert len(result.plan.steps) == 6
     assert validate(result.plan, model, goal).valid
+
+
+def test_memory_limit_is_a_typed_limit(make_blocks):
+    from logos_shared.domain import Goal
+    from logos_shared.facts import Fact
+    from logos_sophia.planning import LimitReached, solve
+
+    model = make_blocks([["A", "C"], ["B"]])
+    goal = Goal((Fact.parse("on(A, B)"), Fact.parse("on(B, C)")))
+    for quality in ("first", "optimal"):
+        result = solve(model, goal, quality=quality, memory_limit_mb=1)
+        assert isinstance(result, LimitReached) and result.which == "memory"
+    assert solve(model, goal, memory_limit_mb=4096).solved

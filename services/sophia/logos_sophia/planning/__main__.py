@@ -2,6 +2,11 @@
 
 Prints the plan in IPC format (or writes it to ``--out``) and a summary on stderr.
 Exit status: 0 plan found, 1 unsolvable, 2 limit reached, 3 bad input.
+
+By default the first plan of the greedy search is written (shortened). ``--anytime`` keeps
+improving it until the time limit with weighted A* searches of falling weight (``anytime``), and
+writes the cheapest; ``--optimal`` runs A* with the admissible h-max heuristic (a cheapest plan, or
+a limit).
 """
 
 from __future__ import annotations
@@ -21,15 +26,24 @@ from logos_sophia.planning.search import greedy_search, shorten
 
 USAGE = (
     "usage: python -m logos_sophia.planning DOMAIN PROBLEM [--out PLAN] [--time-limit S] "
-    "[--node-limit N] [--no-shorten]"
+    "[--node-limit N] [--memory-limit MB] [--no-shorten] [--anytime | --optimal]"
 )
+
+
+_VALUED = ("--out", "--time-limit", "--node-limit", "--memory-limit")
+
+# the anytime search stops this long before the time limit, to write its plan in time
+WRITE_MARGIN_S = 0.1
 
 
 class _Args:
     domain = problem = out = None
     time_limit: float | None = None
     node_limit: int | None = None
+    memory_limit: int | None = None
     no_shorten = False
+    anytime = False
+    optimal = False
 
 
 def _parse(argv: list[str]) -> _Args:
@@ -43,7 +57,11 @@ def _parse(argv: list[str]) -> _Args:
             raise SystemExit(0)
         if a == "--no-shorten":
             args.no_shorten = True
-        elif a in ("--out", "--time-limit", "--node-limit") or a.split("=")[0] in ("--out", "--time-limit", "--node-limit"):
+        elif a == "--anytime":
+            args.anytime = True
+        elif a == "--optimal":
+            args.optimal = True
+        elif a.split("=")[0] in _VALUED:
             key, _, val = a.partition("=")
             if not val:
                 val = next(it, None)
@@ -54,6 +72,8 @@ def _parse(argv: list[str]) -> _Args:
                     args.out = val
                 elif key == "--time-limit":
                     args.time_limit = float(val)
+                elif key == "--memory-limit":
+                    args.memory_limit = int(float(val) * 2**20)
                 else:
                     args.node_limit = int(val)
             except ValueError:
@@ -62,6 +82,8 @@ def _parse(argv: list[str]) -> _Args:
             raise SystemExit(f"{USAGE}\nerror: unknown option {a}")
         else:
             positional.append(a)
+    if args.anytime and args.optimal:
+        raise SystemExit(f"{USAGE}\nerror: --anytime and --optimal exclude each other")
     if len(positional) != 2:
         raise SystemExit(f"{USAGE}\nerror: expected DOMAIN and PROBLEM")
     args.domain, args.problem = positional
@@ -91,17 +113,28 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     general_cost = model.general_cost
     # as LAMA's first search: count actions while looking for a first plan, whatever they cost
-    outcome = greedy_search(task, deadline=deadline, node_limit=args.node_limit, unit_costs=general_cost)
+    if args.optimal:
+        from logos_sophia.planning.optimal import astar_search
+
+        outcome = astar_search(task, deadline=deadline, node_limit=args.node_limit, memory_limit=args.memory_limit)
+    else:
+        outcome = greedy_search(task, deadline=deadline, node_limit=args.node_limit, unit_costs=general_cost,
+                                memory_limit=args.memory_limit)
     if outcome.status == "exhausted":
         print(
             f"unsolvable: search space exhausted ({outcome.expanded} states): no sequence of actions reaches the goal",
             file=sys.stderr,
         )
         return 1
-    if outcome.status in ("time", "nodes"):
+    if outcome.status in ("time", "nodes", "memory"):
         print(f"limit reached: {outcome.status}", file=sys.stderr)
         return 2
-    ops = outcome.plan if args.no_shorten else shorten(task, outcome.plan)
+    ops = outcome.plan if args.no_shorten or args.optimal else shorten(task, outcome.plan)
+    if args.anytime:
+        from logos_sophia.planning.anytime import improve
+
+        ops = improve(task, ops, deadline=None if deadline is None else deadline - WRITE_MARGIN_S,
+                      memory_limit=args.memory_limit)
     t2 = time.perf_counter()
     lines = ["(" + " ".join((task.names[o], *task.args[o])) + ")" for o in ops]
     cost = sum(task.costs[o] for o in ops) if general_cost else None

@@ -12,6 +12,7 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
+from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
 from logos_sophia.planning.search import SearchOutcome
 
 
@@ -68,7 +69,8 @@ class HMax:
         return None
 
 
-def astar_search(task: Task, *, deadline: float | None = None, node_limit: int | None = None) -> SearchOutcome:
+def astar_search(task: Task, *, deadline: float | None = None, node_limit: int | None = None,
+                 memory_limit: int | None = None) -> SearchOutcome:
     """A* with h-max: a cheapest plan ('found'), or 'exhausted', 'time' or 'nodes'.
 
     On a general task (conditional effects, axioms) the heuristic is blind (0), still admissible."""
@@ -87,6 +89,7 @@ def astar_search(task: Task, *, deadline: float | None = None, node_limit: int |
     expanded = generated = 0
     ops = range(task.num_ops)
     now = time.perf_counter
+    memory_check = 0
     while heap:
         _, _, _, g, state = heapq.heappop(heap)
         if state in closed or g > best_g[state]:
@@ -97,8 +100,12 @@ def astar_search(task: Task, *, deadline: float | None = None, node_limit: int |
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and not expanded & 63 and now() > deadline:
+        if deadline is not None and now() > deadline:
             return SearchOutcome("time", [], expanded, generated, h0)
+        if memory_limit is not None and expanded >= memory_check:
+            memory_check = expanded + MEMORY_CHECK_EVERY
+            if over(memory_limit):
+                return SearchOutcome("memory", [], expanded, generated, h0)
         for o in ops:
             if not pre[o] <= state:
                 continue

@@ -69,9 +69,9 @@ class Unsolvable(msgspec.Struct, frozen=True):
 
 
 class LimitReached(msgspec.Struct, frozen=True):
-    """The search stopped at its time or node budget before finding a plan."""
+    """The search stopped at its time, node or memory budget before finding a plan."""
 
-    which: Literal["time", "nodes"]
+    which: Literal["time", "nodes", "memory"]
     stats: SearchStats
 
     solved = False

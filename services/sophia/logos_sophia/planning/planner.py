@@ -18,6 +18,7 @@ from logos_sophia.planning.plan import (
     Unsolvable,
     build_plan,
 )
+from logos_sophia.planning.anytime import improve
 from logos_sophia.planning.optimal import astar_search
 from logos_sophia.planning.search import greedy_search, shorten
 
@@ -25,7 +26,7 @@ from logos_sophia.planning.search import greedy_search, shorten
 # most this many expansions; beyond either bound the greedy search's first plan is taken
 SMALL_TASK_OPS = 2000
 SMALL_TASK_EXPANSIONS = 20000
-QUALITIES = ("first", "optimal", "small-optimal")
+QUALITIES = ("first", "anytime", "optimal", "small-optimal")
 
 
 def solve(
@@ -38,6 +39,7 @@ def solve(
     exclude_schemas: Iterable[str] = (),
     shorten_plan: bool = True,
     quality: str = "first",
+    memory_limit_mb: float | None = None,
 ) -> PlanResult:
     """Plan from the model's current facts to ``goal``.
 
@@ -47,16 +49,21 @@ def solve(
     ``(schema, args)`` pairs or plan steps); ``exclude_schemas`` lists schema names to leave out.
 
     ``quality`` picks the search: ``"first"`` the greedy search's first plan (fast, not
-    necessarily cheapest); ``"optimal"`` A* with an admissible heuristic (a cheapest plan, or a
+    necessarily cheapest); ``"anytime"`` that plan improved until ``time_limit`` by weighted A*
+    searches of falling weight (the cheapest found); ``"optimal"`` A* with an admissible heuristic (a cheapest plan, or a
     limit); ``"small-optimal"`` a cheapest plan when the task is small enough for A* to settle it
     quickly (``SMALL_TASK_OPS``, ``SMALL_TASK_EXPANSIONS``), else the first plan. The agent plans
     its own goals with ``"small-optimal"``.
+
+    ``memory_limit_mb`` bounds the process's resident memory during the search (checked every
+    few hundred expansions): past it the result is ``LimitReached("memory")``.
 
     Returns ``PlanFound``, ``Unsolvable`` (with a reason) or ``LimitReached``; raises
     ``PlanningModelError`` on a malformed model or goal.
     """
     if quality not in QUALITIES:
         raise ValueError(f"quality must be one of {', '.join(QUALITIES)}, not {quality!r}")
+    memory_limit = None if memory_limit_mb is None else int(memory_limit_mb * 2**20)
     t0 = time.perf_counter()
     if not isinstance(goal, Goal):
         goal = Goal(facts=tuple(goal))
@@ -75,14 +82,14 @@ def solve(
         return LimitReached("time", _stats(task, None, t0, t1, t1))
     outcome = None
     if quality == "optimal":
-        outcome = astar_search(task, deadline=deadline, node_limit=node_limit)
+        outcome = astar_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
     elif quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS:
         budget = SMALL_TASK_EXPANSIONS if node_limit is None else min(node_limit, SMALL_TASK_EXPANSIONS)
-        outcome = astar_search(task, deadline=deadline, node_limit=budget)
+        outcome = astar_search(task, deadline=deadline, node_limit=budget, memory_limit=memory_limit)
         if outcome.status == "nodes":
             outcome = None
     if outcome is None:
-        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit)
+        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
     t2 = time.perf_counter()
     if outcome.status == "exhausted":
         return Unsolvable(
@@ -91,9 +98,11 @@ def solve(
             (),
             _stats(task, outcome, t0, t1, t2),
         )
-    if outcome.status in ("time", "nodes"):
+    if outcome.status in ("time", "nodes", "memory"):
         return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
     ops = shorten(task, outcome.plan) if shorten_plan else outcome.plan
+    if quality == "anytime":
+        ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
     steps = [_step(task, i, o) for i, o in enumerate(ops)]
     plan = build_plan(steps, model.facts, goal)
     t3 = time.perf_counter()

@@ -24,6 +24,7 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
+from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
 
 
 class RelaxedPlanHeuristic:
@@ -288,7 +289,7 @@ def _lookahead(task: Task, state: frozenset[int], ops: list[int]) -> tuple[froze
 
 
 class SearchOutcome:
-    """``status`` is 'found', 'exhausted', 'time' or 'nodes'; ``plan`` holds operator ids."""
+    """``status`` is 'found', 'exhausted', 'time', 'memory' or 'nodes'; ``plan`` holds operator ids."""
 
     __slots__ = ("status", "plan", "expanded", "generated", "initial_h")
 
@@ -428,6 +429,7 @@ def greedy_search(
     boost: int = 1000,
     landmarks: bool = True,
     unit_costs: bool = False,
+    memory_limit: int | None = None,
 ) -> SearchOutcome:
     """Lazy GBFS with the FF heuristic (and, with ``landmarks``, landmark counting) and preferred
     operators: one open list of all successors and one of preferred successors per heuristic,
@@ -439,19 +441,22 @@ def greedy_search(
     (as in YAHSP) that follows each evaluated state's relaxed plan as far as it applies; this
     second phase runs to completion (or the limits). Expansion counts add up over both phases.
 
+    The status is 'memory' once the process's resident memory passes ``memory_limit`` bytes.
     ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
     search does). On a general task (conditional effects, axioms) landmarks and the lookahead
     are left out."""
     lmh = LandmarkCountHeuristic(task) if landmarks and task.goal and not task.general else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
-        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False)
-    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False)
+        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False,
+                     memory_limit)
+    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False,
+                  memory_limit)
     if first.status != "nodes":
         return first
     rest = None if node_limit is None else node_limit - first.expanded
     second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True, unit_costs=unit_costs), lmh, deadline, rest,
-                   boost, not task.general)
+                   boost, not task.general, memory_limit)
     return SearchOutcome(
         second.status,
         second.plan,
@@ -469,6 +474,7 @@ def _gbfs(
     node_limit: int | None,
     boost: int,
     lookahead: bool,
+    memory_limit: int | None = None,
 ) -> SearchOutcome:
     evaluate = heur.evaluate
     add = task.add
@@ -530,6 +536,7 @@ def _gbfs(
     best_l = hl0
     expanded = 1
     now = time.perf_counter
+    memory_check = 0
     while True:
         qi = -1
         for i in range(nq):
@@ -548,8 +555,12 @@ def _gbfs(
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and not expanded & 63 and now() > deadline:
+        if deadline is not None and now() > deadline:
             return SearchOutcome("time", [], expanded, generated, h0)
+        if memory_limit is not None and expanded >= memory_check:
+            memory_check = expanded + MEMORY_CHECK_EVERY
+            if over(memory_limit):
+                return SearchOutcome("memory", [], expanded, generated, h0)
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
