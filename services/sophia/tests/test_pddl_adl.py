@@ -25,6 +25,7 @@ SELECTION = [
     ("psr-middle", "p01-s17-n2-l2-f30", False),
     ("openstacks-sat08-adl", "p01", True),
     ("caldera-sat18-adl", "p01", False),
+    ("assembly", "prob01", False),
 ]
 
 

@@ -177,10 +177,10 @@ class Task:
     """
 
     __slots__ = ("facts", "init", "goal", "names", "args", "costs", "pre", "add", "dele", "schema_of", "stats",
-                 "cond", "conflicts", "axioms", "derived", "general")
+                 "cond", "conflicts", "axioms", "derived", "neg_of", "general")
 
     def __init__(self, facts, init, goal, names, args, costs, pre, add, dele, schema_of, stats=None,
-                 cond=None, conflicts=None, axioms=None, derived=frozenset()) -> None:
+                 cond=None, conflicts=None, axioms=None, derived=frozenset(), neg_of=None) -> None:
         self.facts: list[tuple[Fact, bool]] = facts
         self.init: frozenset[int] = init
         self.goal: frozenset[int] = goal
@@ -196,6 +196,7 @@ class Task:
         self.conflicts: list[tuple] | None = conflicts
         self.axioms: AxiomEvaluator | None = axioms
         self.derived: frozenset[int] = derived
+        self.neg_of: dict[int, int] = {} if neg_of is None else neg_of  # fact -> its "not" fact
         self.general = cond is not None or axioms is not None
 
     @property
@@ -947,7 +948,7 @@ def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owne
     task = Task(
         facts=facts, init=init_state, goal=frozenset(goal_ids), names=names, args=oargs, costs=costs,
         pre=pres, add=adds, dele=dels, schema_of=schema_of, cond=conds, conflicts=conflicts,
-        axioms=evaluator, derived=derived_all,
+        axioms=evaluator, derived=derived_all, neg_of=neg_of,
     )
     task.stats["grounding_rounds"] = rounds
     return task

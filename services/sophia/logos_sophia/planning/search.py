@@ -49,14 +49,18 @@ class RelaxedPlanHeuristic:
         self.owner: list[int] | None = None
         self.always: frozenset[int] = frozenset()
         self.task_pre = task.pre
+        nf = len(task.facts)
+        self.fresh_nots: tuple[tuple[int, int], ...] = ()
         if task.general:
             rpre, radd, rcost, owner = list(pre), list(add), list(costs), list(range(task.num_ops))
+            effect_dels = []
             for o, effects in enumerate(task.cond):  # type: ignore[arg-type]
-                for c, a, _ in effects:
+                for c, a, d in effects:
                     rpre.append(pre[o] | c)
                     radd.append(a)
                     rcost.append(costs[o])
                     owner.append(o)
+                    effect_dels.append(d)
             if task.axioms is not None:
                 for rules, _, nots in task.axioms.strata:
                     for head, body in rules:
@@ -64,12 +68,11 @@ class RelaxedPlanHeuristic:
                         radd.append(frozenset((head,)))
                         rcost.append(0.0)
                         owner.append(-1)
-                self.always = frozenset(nf for _, _, nots in task.axioms.strata for _, nf in nots)
+                nf = _relax_negated_axioms(task, nf, rpre, radd, rcost, owner, effect_dels, self)
             pre, add, costs = rpre, radd, rcost
             self.owner = owner
             self.num_ops = task.num_ops
         n = len(pre)
-        nf = len(task.facts)
         self.pre_count = [len(p) for p in pre]
         pre_of: list[list[int]] = [[] for _ in range(nf)]
         for o in range(n):
@@ -96,6 +99,8 @@ class RelaxedPlanHeuristic:
 
     def _evaluate_general(self, state: frozenset[int]):
         relaxed = state | self.always
+        if self.fresh_nots:
+            relaxed = relaxed | {nf for f, nf in self.fresh_nots if f not in state}
         h, marked, triggered = (self._evaluate_additive if self.additive else self._evaluate_layered)(relaxed)
         num_ops, pre, owner = self.num_ops, self.task_pre, self.owner
         applicable = [o for o in triggered if o < num_ops and pre[o] <= state]
@@ -237,6 +242,94 @@ class RelaxedPlanHeuristic:
         if self.unit:
             return len(marked), preferred, applicable
         return sum(self.costs[o] for o in marked), preferred, applicable
+
+
+def _relax_negated_axioms(task: Task, nf: int, rpre: list, radd: list, rcost: list, owner: list,
+                          effect_dels: list, heur: RelaxedPlanHeuristic) -> int:
+    """Relaxed rules that achieve the negation of a derived fact: ``not d`` once every rule of
+    ``d`` has a false body literal (an auxiliary fact per rule, reached from the negation of any
+    of its literals). Negations of fluents no operator condition mentions get fresh ids, true
+    where the fluent is false and added by the operators deleting it. A derived predicate defined
+    through itself (recursively) is not negated this way: its negation is taken as always
+    reachable (a safe relaxation). Sets ``heur.always`` and ``heur.fresh_nots``; returns the
+    number of relaxed facts."""
+    facts = task.facts
+    neg_of = dict(task.neg_of)
+    pos_of = {n: f for f, n in neg_of.items()}
+    bodies: dict[int, list[tuple[int, ...]]] = {}
+    for rules, _, _ in task.axioms.strata:  # type: ignore[union-attr]
+        for head, body in rules:
+            bodies.setdefault(head, []).append(body)
+    derived_pos = {f for f in task.derived if f not in pos_of}
+    # predicates defined through themselves
+    deps: dict[str, set[str]] = {}
+    for head, bs in bodies.items():
+        hp = facts[head][0].predicate
+        d = deps.setdefault(hp, set())
+        for body in bs:
+            d.update(facts[f][0].predicate for f in body if f in derived_pos)
+    recursive = set()
+    for p in deps:
+        seen, stack = set(), list(deps[p])
+        while stack:
+            q = stack.pop()
+            if q == p:
+                recursive.add(p)
+                break
+            if q not in seen:
+                seen.add(q)
+                stack.extend(deps.get(q, ()))
+    always = set()
+    fresh: dict[int, int] = {}
+    todo = [f for f in derived_pos if f in neg_of]
+
+    def negation(l: int) -> int:
+        nonlocal nf
+        if l in pos_of:
+            return pos_of[l]
+        if l not in neg_of:
+            neg_of[l] = nf
+            pos_of[nf] = l
+            nf += 1
+            if l in derived_pos:
+                todo.append(l)
+            fresh[l] = neg_of[l]
+        return neg_of[l]
+
+    done = set()
+    while todo:
+        d = todo.pop()
+        if d in done:
+            continue
+        done.add(d)
+        nd = neg_of[d]
+        if facts[d][0].predicate in recursive:
+            always.add(nd)
+            continue
+        aux = []
+        for body in bodies.get(d, ()):
+            a = nf
+            nf += 1
+            aux.append(a)
+            for l in body:
+                rpre.append(frozenset((negation(l),)))
+                radd.append(frozenset((a,)))
+                rcost.append(0.0)
+                owner.append(-1)
+        rpre.append(frozenset(aux))
+        radd.append(frozenset((nd,)))
+        rcost.append(0.0)
+        owner.append(-1)
+    # fresh negations of fluents are added by the relaxed operators deleting the fluent
+    fluent_fresh = {f: n for f, n in fresh.items() if f not in derived_pos}
+    if fluent_fresh:
+        for r, d in enumerate([*task.dele, *effect_dels]):
+            extra = [fluent_fresh[f] for f in d if f in fluent_fresh]
+            if extra:
+                radd[r] = radd[r] | frozenset(extra)
+    heur.always = frozenset(always)
+    heur.fresh_nots = tuple(fresh.items())
+    return nf
 
 
 def _relaxed_plan_in_order(heur: RelaxedPlanHeuristic) -> list[int]:
