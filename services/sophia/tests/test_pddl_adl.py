@@ -206,3 +206,24 @@ def test_memory_limit_stops_the_search(tmp_path):
     proc = run_cli(domain, problem, tmp_path / "plan", "--memory-limit", "1")
     assert proc.returncode == 2 and "limit reached: memory" in proc.stderr
     assert not (tmp_path / "plan").exists()
+
+
+def test_causal_links_name_fired_conditions_and_derived_facts(tmp_path):
+    from logos_shared.facts import Fact
+    from logos_sophia.planning import INIT, explain_order, explain_step, solve_pddl
+
+    (tmp_path / "d.pddl").write_text(LAMPS)
+    (tmp_path / "p.pddl").write_text("""(define (problem p) (:domain lamps) (:objects a b c - lamp s1 s2 - switch)
+      (:init (controls s1 a) (controls s1 b) (controls s2 c) (on a) (on b) (broken c))
+      (:goal (and (all-on) (not (broken c)))))""")
+    plan = solve_pddl(tmp_path / "d.pddl", tmp_path / "p.pddl").plan
+    assert [s.signature for s in plan.steps[:2]] == ["toggle(s1)", "fix(c)"]
+    first = plan.steps[0]
+    # the conditions under which toggle's effects fired are its requirements; it deletes on(a)
+    # and on(b) and so causes the derived fact dark()
+    assert {Fact("on", ("a",)), Fact("on", ("b",))} <= set(first.requires)
+    assert Fact("dark", ()) in first.causes and Fact("on", ("a",)) in first.deletes
+    links = {(lk.producer, str(lk.fact), lk.consumer) for lk in plan.causal_links}
+    assert (INIT, "on(a)", 0) in links and (0, "dark()", 1) in links
+    assert "produces dark() used by step 1 fix(c)" in str(explain_step(plan, 0))
+    assert "dark()" in str(explain_order(plan, 0, 1))

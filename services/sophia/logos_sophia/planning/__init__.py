@@ -40,7 +40,7 @@ _EXPORTS = {
         "build_plan",
         "validate",
     ),
-    "logos_sophia.planning.planner": ("solve",),
+    "logos_sophia.planning.planner": ("solve", "solve_pddl"),
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
 
@@ -86,5 +86,6 @@ __all__ = [
     "explain_order",
     "explain_step",
     "solve",
+    "solve_pddl",
     "validate",
 ]

@@ -216,8 +216,10 @@ class _Compiler:
         used: set[str] = set()
         _vars_in(c, used)
         free = [(v, t) for v, t in env.items() if v in used]
-        self.fresh += 1
-        pred = f"{tag}_{self.fresh}_"
+        pred = ""
+        while not pred or pred in self.predicates:  # a name the domain does not use
+            self.fresh += 1
+            pred = f"{tag}_{self.fresh}_"
         self.predicates[pred] = tuple(t for _, t in free)
         self.derived.add(pred)
         self.add_axiom(pred, free, c, env)
@@ -391,10 +393,13 @@ class _Compiler:
             goal_pos, goal_neg, _, _ = split
         else:
             self.note("disjunctive or quantified goal", (None, None))
-            self.predicates[GOAL_PREDICATE] = ()
-            self.derived.add(GOAL_PREDICATE)
-            self.add_axiom(GOAL_PREDICATE, [], goal_tree, {})
-            goal_pos, goal_neg = (Fact(GOAL_PREDICATE, ()),), ()
+            head = GOAL_PREDICATE
+            while head in self.predicates:
+                head += "_"
+            self.predicates[head] = ()
+            self.derived.add(head)
+            self.add_axiom(head, [], goal_tree, {})
+            goal_pos, goal_neg = (Fact(head, ()),), ()
         if self.axioms:
             self.note("quantified goal", (None, None))
 

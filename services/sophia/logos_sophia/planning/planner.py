@@ -109,6 +109,97 @@ def solve(
     return PlanFound(plan, _stats(task, outcome, t0, t1, t3))
 
 
+def solve_pddl(
+    domain_path: str,
+    problem_path: str,
+    *,
+    time_limit: float | None = 60.0,
+    node_limit: int | None = None,
+    quality: str = "first",
+    memory_limit_mb: float | None = None,
+) -> PlanResult:
+    """Plan a PDDL domain and problem read directly (every construct the reader accepts: ADL,
+    derived predicates, action costs) and return the plan with its causal structure.
+
+    Each step's ``requires`` and ``requires_not`` hold its precondition *and the conditions of
+    the conditional effects that fired*; its ``causes`` and ``deletes`` are what changed in the
+    state, derived facts included (a step causes the derived facts that hold after it and not
+    before). So a causal link names the step whose effect, under its condition, or whose change
+    to an axiom's body made a fact true for its consumer. Static facts (never changed) are left
+    out of the links. Raises ``PddlError`` or ``PlanningModelError`` on bad input.
+    """
+    from logos_sophia.planning.pddl import load
+
+    if quality not in QUALITIES:
+        raise ValueError(f"quality must be one of {', '.join(QUALITIES)}, not {quality!r}")
+    memory_limit = None if memory_limit_mb is None else int(memory_limit_mb * 2**20)
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    model, lite_goal = load(domain_path, problem_path, lite=True)
+    try:
+        task = ground(model, lite_goal, deadline=deadline)
+    except GroundingInterrupted:
+        t1 = time.perf_counter()
+        return LimitReached("time", SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
+    t1 = time.perf_counter()
+    if isinstance(task, GroundingFailure):
+        return Unsolvable(task.reason, tuple(Fact(f.predicate, f.args) for f in task.unreachable + task.negated),
+                          SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
+    if quality == "optimal" or (quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS):
+        outcome = astar_search(task, deadline=deadline, memory_limit=memory_limit,
+                               node_limit=node_limit if quality == "optimal" else SMALL_TASK_EXPANSIONS)
+        if outcome.status == "nodes" and quality == "small-optimal":
+            outcome = None
+    else:
+        outcome = None
+    if outcome is None:
+        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit,
+                                unit_costs=model.general_cost)
+    t2 = time.perf_counter()
+    if outcome.status == "exhausted":
+        return Unsolvable(f"search space exhausted ({outcome.expanded} states): no sequence of actions reaches "
+                          "the goal", (), _stats(task, outcome, t0, t1, t2))
+    if outcome.status != "found":
+        return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
+    ops = outcome.plan if quality in ("optimal", "small-optimal") else shorten(task, outcome.plan)
+    if quality == "anytime":
+        ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
+    steps, init, goal = _task_steps(task, ops)
+    plan = build_plan(steps, init, goal)
+    return PlanFound(plan, _stats(task, outcome, t0, t1, time.perf_counter()))
+
+
+def _task_steps(task: Task, ops: list[int]) -> tuple[list[PlanStep], list[Fact], Goal]:
+    """Plan steps of a grounded task's plan, with the effects that fired (see ``solve_pddl``)."""
+    facts = [Fact(f.predicate, f.args) for f, _ in task.facts]
+    positive = [p for _, p in task.facts]
+
+    def split(ids) -> tuple[tuple[Fact, ...], tuple[Fact, ...]]:
+        pos = tuple(sorted(facts[i] for i in ids if positive[i]))
+        neg = tuple(sorted(facts[i] for i in ids if not positive[i]))
+        return pos, neg
+
+    steps = []
+    state = task.init
+    for k, o in enumerate(ops):
+        cond = set(task.pre[o])
+        for c, _, _ in (task.cond[o] if task.cond is not None else ()):
+            if c <= state:
+                cond |= c
+        nxt = task.successor(state, o)
+        requires, requires_not = split(cond)
+        steps.append(PlanStep(
+            index=k, schema=task.names[o], args=task.args[o], cost=float(task.costs[o]),
+            requires=requires, requires_not=requires_not,
+            causes=tuple(sorted(facts[i] for i in nxt - state if positive[i])),
+            deletes=tuple(sorted(facts[i] for i in state - nxt if positive[i])),
+        ))
+        state = nxt
+    init = [facts[i] for i in task.init if positive[i]]
+    goal_pos, goal_neg = split(task.goal)
+    return steps, init, Goal(goal_pos, goal_neg)
+
+
 def _stats(task: Task, outcome, t0: float, t1: float, t2: float) -> SearchStats:
     return SearchStats(
         expanded=outcome.expanded if outcome else 0,
