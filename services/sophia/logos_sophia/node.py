@@ -162,7 +162,8 @@ class SophiaNode(Node):
             text = "; ".join(v.message for v in answer.validation.violations[:5])
             raise InvalidChange(f"the plan for {scope} was rejected: {text}")
         return msg.PddlPlan(plan_id=answer.plan_id, scope=scope, plan=answer.plan,
-                            ipc=pddl.plan_to_ipc(answer.plan))
+                            ipc=pddl.plan_to_ipc(answer.plan, cost=answer.plan.cost
+                                                 if pddl.has_action_costs(parsed_domain) else None))
 
     def achieve(self, req: msg.Achieve) -> msg.AchieveAccepted:
         record = GoalRecord(records.new_id(), req.goal)

@@ -251,3 +251,18 @@ def test_cli_writes_a_valid_plan_without_importing_the_bus_types(tmp_path):
     model, goal = loads(DOMAIN, PROBLEM)
     steps = parse_ipc_plan((tmp_path / "plan").read_text())
     assert steps and validate([f"{n}({', '.join(a)})" for n, a in steps], model, goal).valid
+
+
+def test_fixed_action_costs_reach_the_domain_model_and_the_cost_line():
+    from logos_sophia.planning.pddl import has_action_costs
+
+    dom = """(define (domain c) (:requirements :action-costs) (:predicates (p) (q))
+      (:functions (total-cost) - number)
+      (:action a :parameters () :precondition (p) :effect (and (q) (increase (total-cost) 3)))
+      (:action b :parameters () :precondition (p) :effect (q)))"""
+    model, goal = loads(dom, "(define (problem x) (:domain c) (:init (p)) (:goal (q)) (:metric minimize (total-cost)))")
+    assert {s.name: s.cost for s in model.schemas} == {"a": 3.0, "b": 0.0}
+    assert has_action_costs(parse_domain(dom)) and not has_action_costs(parse_domain(DOMAIN))
+    result = solve(model, goal, quality="optimal")
+    assert result.plan.signatures == ["b()"]
+    assert plan_to_ipc(result.plan, cost=result.plan.cost).splitlines()[-1] == "; cost = 0 (general cost)"

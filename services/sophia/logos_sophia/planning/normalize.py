@@ -24,7 +24,7 @@ exactly one ``Schema`` as before; only the light model types of ``_lite`` can ca
 from __future__ import annotations
 
 from logos_sophia.planning.errors import PddlError, PddlUnsupported
-from logos_sophia.planning.pddl import COST_FUNCTION, ROOT_TYPE, TRUE, PddlDomain, PddlProblem
+from logos_sophia.planning.pddl import COST_FUNCTION, ROOT_TYPE, TRUE, PddlDomain, PddlProblem, has_action_costs
 
 MAX_CONJUNCTIONS = 32
 GOAL_PREDICATE = "goal-reached_"
@@ -373,7 +373,7 @@ class _Compiler:
     # ---- the whole model ----
     def compile(self):
         t, Fact = self.t, self.Fact
-        general_cost = any(_has_cost(a.effect) for a in self.domain.actions)
+        general_cost = has_action_costs(self.domain)
         for d in self.domain.derived:
             self.note("derived predicate", (d.line, d.col))
             head, guards, _ = self.typed(d.parameters, rename=False)
@@ -447,15 +447,6 @@ class _Compiler:
             return out
 
         return chain
-
-
-def _has_cost(e: tuple) -> bool:
-    k = e[0]
-    if k == "cost":
-        return True
-    if k == "and":
-        return any(_has_cost(x) for x in e[1])
-    return False  # costs are refused under forall and when
 
 
 def _check_function(domain: PddlDomain, term: tuple, action: str) -> None:

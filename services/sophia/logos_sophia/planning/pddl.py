@@ -566,6 +566,15 @@ def _init_entry(prob: PddlProblem, x: SList) -> None:
     prob.init.append((atom[1], atom[2]))
 
 
+def has_action_costs(domain: PddlDomain) -> bool:
+    """Whether some action of the domain increases ``(total-cost)`` (its plans have a general cost)."""
+
+    def has(e: tuple) -> bool:
+        return e[0] == "cost" or (e[0] == "and" and any(has(x) for x in e[1]))
+
+    return any(has(a.effect) for a in domain.actions)
+
+
 def to_model(domain: PddlDomain, problem: PddlProblem, *, lite: bool = False) -> tuple[DomainModel, Goal]:
     """Combine a parsed domain and problem into a ``DomainModel`` and ``Goal`` (see ``normalize``).
 
