@@ -122,7 +122,8 @@ class SophiaNode(Node):
     def plan(self, req: msg.PlanGoal) -> msg.PlanReady | msg.NoPlan:
         model, uuids = self.graph.domain(req.scope)
         try:
-            result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions)
+            result = solve(model, req.goal, time_limit=req.time_limit_s, exclude_actions=req.exclude_actions,
+                           quality="small-optimal")
         except PlanningModelError as exc:
             raise BadRequest(f"the goal does not fit the domain: {exc}") from exc
         if not isinstance(result, PlanFound):
@@ -167,7 +168,8 @@ class SophiaNode(Node):
             text = "; ".join(v.message for v in answer.validation.violations[:5])
             raise InvalidChange(f"the plan for {scope} was rejected: {text}")
         return msg.PddlPlan(plan_id=answer.plan_id, scope=scope, plan=answer.plan,
-                            ipc=pddl.plan_to_ipc(answer.plan))
+                            ipc=pddl.plan_to_ipc(answer.plan, cost=answer.plan.cost
+                                                 if pddl.has_action_costs(parsed_domain) else None))
 
     def achieve(self, req: msg.Achieve) -> msg.AchieveAccepted:
         record = GoalRecord(records.new_id(), req.goal)
