@@ -6,12 +6,13 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
+import time
 import uuid as uuid_mod
 
 import neo4j
 import pytest
 
-from logos_shared.errors import BadRequest, NotFound, Unavailable
+from logos_shared.errors import BadRequest, NotFound, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
@@ -235,6 +236,59 @@ def test_query_is_read_only(config, bus, loaded):
     with pytest.raises(BadRequest, match="query refused"):
         bus.call(hcg.QUERY, hcg.Query(cypher="CREATE (:Concept {uuid: 'x', name: 'sneaky'})"))
     assert node_count(config) == before
+
+
+SLOW_QUERY = "UNWIND range(1, 10000000000) AS x WITH x WHERE x < 0 RETURN count(x) AS c"
+
+
+def user_transactions(config) -> list[str]:
+    """The queries of the transactions running in Neo4j now (besides this one)."""
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        records, _, _ = driver.execute_query("SHOW TRANSACTIONS YIELD currentQuery RETURN currentQuery")
+    return [r["currentQuery"] for r in records if "SHOW TRANSACTIONS" not in r["currentQuery"]]
+
+
+@pytest.mark.parametrize("attack", [
+    "LOAD CSV FROM 'file:///etc/passwd' AS r RETURN r",
+    "MATCH (n) WITH n LIMIT 1 LOAD CSV FROM 'file:///etc/passwd' AS r RETURN r",
+    "SHOW TRANSACTIONS",
+    "TERMINATE TRANSACTIONS 'neo4j-transaction-1'",
+    "MATCH (n) CALL db.labels() YIELD label RETURN label",
+    "match (n) /* x */ cAlL dbms.components() yield name return name",
+])
+def test_query_refuses_files_urls_procedures_and_administration(bus, loaded, attack):
+    with pytest.raises(BadRequest, match="query refused"):
+        bus.call(hcg.QUERY, hcg.Query(cypher=attack))
+
+
+def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, bus, loaded):
+    with pytest.raises(Timeout):
+        bus.call(hcg.QUERY, hcg.Query(cypher=SLOW_QUERY, timeout_s=1.0), timeout=30)
+    outcomes: list = []
+
+    def slow():
+        try:
+            bus.call(hcg.QUERY, hcg.Query(cypher=SLOW_QUERY, timeout_s=20.0), timeout=40)
+        except Exception as exc:  # noqa: BLE001 - the outcome is asserted below
+            outcomes.append(exc)
+
+    threads = [threading.Thread(target=slow) for _ in range(2)]
+    for t in threads:
+        t.start()
+    deadline = time.monotonic() + 30
+    while True:  # both query slots taken: a third query is refused at once, not queued
+        try:
+            bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one"))
+        except Unavailable as exc:
+            assert exc.detail.get("limit") == "query_slots"
+            break
+        assert time.monotonic() < deadline, "the slow queries never held both slots"
+    assert bus.call(hcg.LIST_PLANS, hcg.ListPlans()) is not None  # other callers are still served
+    for t in threads:
+        t.join()
+    assert len(outcomes) == 2 and all(isinstance(e, Timeout) for e in outcomes), outcomes
+    assert SLOW_QUERY not in user_transactions(config)  # Neo4j stopped them, not only the caller
+    assert bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one")).rows == (("1",),)
 
 
 def test_concurrent_commits_do_not_corrupt_each_other(config, bus, loaded):

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import http.server
 import os
+import threading
 import signal
 import time
 from pathlib import Path
@@ -72,3 +74,23 @@ def test_write_stop_restart_keeps_data(private_neo4j):
         _stop(comp)
     secret = config.neo4j_data / "auth" / "password"
     assert oct(secret.stat().st_mode & 0o777) == "0o600"
+
+
+def test_cypher_can_read_no_file_and_fetch_no_url(private_neo4j, tmp_path):
+    """Even a client past hcg-store's read gate (Bolt with the password) gets no file and no URL."""
+    config = private_neo4j
+    secret_file = tmp_path / "secret.csv"
+    secret_file.write_text("top,secret\n")
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    comp = start_neo4j(config, Path(config.home) / "neo4j.log")
+    try:
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            for url in (secret_file.as_uri(), "file:///etc/passwd", f"http://127.0.0.1:{server.server_port}/",
+                        f"http://localhost:{server.server_port}/", f"http://[::1]:{server.server_port}/"):
+                with pytest.raises(neo4j.exceptions.ClientError) as caught:
+                    driver.execute_query("LOAD CSV FROM $url AS row RETURN row", url=url)
+                assert caught.value.code == "Neo.ClientError.Statement.ExternalResourceFailed", url
+    finally:
+        server.shutdown()
+        _stop(comp)

@@ -255,7 +255,8 @@ def cmd_query(args, out: Output) -> int:
     from logos_shared.messages import hcg_store as hcg
 
     with _bus() as bus:
-        result = bus.call(hcg.QUERY, hcg.Query(cypher=args.cypher, limit=args.limit), timeout=30)
+        result = bus.call(hcg.QUERY, hcg.Query(cypher=args.cypher, limit=args.limit, timeout_s=args.timeout),
+                          timeout=args.timeout + 5)
     out.data(result)
     out.table("query", list(result.columns), [list(r) for r in result.rows])
     if result.truncated:
@@ -315,6 +316,8 @@ def build_parser() -> argparse.ArgumentParser:
     query = sub.add_parser("query", help="a read-only Cypher query against the HCG")
     query.add_argument("cypher")
     query.add_argument("--limit", type=int, default=200)
+    query.add_argument("--timeout", type=float, default=10.0,
+                       help="seconds after which Neo4j stops the query (at most 120)")
     query.set_defaults(run=cmd_query)
     return parser
 

@@ -111,8 +111,9 @@ class HcgService:
         model = build_domain_model(nodes, rels, name=scope or "hcg")
         return msg.DomainModelReply(model=model, revision=self.revision, uuids=uuids)
 
-    def query(self, cypher: str, parameters: dict, limit: int) -> msg.QueryResult:
-        columns, rows, truncated = self.store.read_only(cypher, parameters, limit)
+    def query(self, request: msg.Query) -> msg.QueryResult:
+        columns, rows, truncated = self.store.read_only(request.cypher, request.parameters, request.limit,
+                                                        request.timeout_s, msg.MAX_QUERY_REPLY_BYTES)
         encode = msgspec.json.encode
         return msg.QueryResult(columns=tuple(columns), rows=tuple(tuple(encode(v).decode() for v in row) for row in rows),
                                truncated=truncated)

@@ -8,17 +8,22 @@ reach Cypher only as parameters of dynamic labels (``$(...)``) after the allow-l
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterable
 
 import msgspec
 import neo4j
 
-from logos_shared.errors import BadRequest, InvalidChange
+from logos_hcg_store.readonly import check_read_query
+from logos_shared.errors import BadRequest, InvalidChange, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
 from logos_shared.ontology import Ontology
 
 BASE_LABEL = "Node"
+
+QUERY_SLOTS = 2
+"""User queries (`logos query`) that may run at once; the bus has more workers than this."""
 
 _NEIGHBOURHOOD = """
 MATCH (n:Node) WHERE n.uuid IN $uuids
@@ -127,6 +132,7 @@ class GraphStore:
         self.driver = driver
         self.database = database
         self.ontology = ontology
+        self._query_slots = threading.BoundedSemaphore(QUERY_SLOTS)
 
     def _read(self, query: str, **params) -> list[neo4j.Record]:
         records, _, _ = self.driver.execute_query(
@@ -268,23 +274,44 @@ class GraphStore:
         unique = {n.uuid: n for n in nodes}
         return list(unique.values()), rels
 
-    def read_only(self, cypher: str, parameters: dict, limit: int) -> tuple[list[str], list[list[object]], bool]:
-        """Run a user's query in a read transaction (the server refuses writes there)."""
+    def read_only(self, cypher: str, parameters: dict, limit: int, timeout_s: float,
+                  max_bytes: int) -> tuple[list[str], list[list[object]], bool]:
+        """Run a user's query in a read transaction that Neo4j ends after `timeout_s`.
 
+        The query must pass the read gate first; at most `QUERY_SLOTS` such queries run at once (the
+        others are refused at once, so inspection cannot tie up the store), and a reply past
+        `max_bytes` of JSON is refused rather than built.
+        """
+        check_read_query(cypher)
+        if not self._query_slots.acquire(blocking=False):
+            raise Unavailable(f"{QUERY_SLOTS} queries are running already; try again when one ends",
+                              limit="query_slots", slots=QUERY_SLOTS)
+
+        @neo4j.unit_of_work(timeout=timeout_s)
         def work(tx):
             result = tx.run(cypher, parameters)
-            rows = []
+            rows, size = [], 0
             for record in result:
                 if len(rows) == limit:
                     return list(result.keys()), rows, True
-                rows.append([_plain(v) for v in record.values()])
+                row = [_plain(v) for v in record.values()]
+                size += len(msgspec.json.encode(row))
+                if size > max_bytes:
+                    raise BadRequest(f"query refused: its rows pass the reply limit of {max_bytes} bytes",
+                                     limit="max_reply_bytes", max_bytes=max_bytes)
+                rows.append(row)
             return list(result.keys()), rows, False
 
-        with self.driver.session(database=self.database, default_access_mode=neo4j.READ_ACCESS) as session:
-            try:
+        try:
+            with self.driver.session(database=self.database, default_access_mode=neo4j.READ_ACCESS) as session:
                 return session.execute_read(work)
-            except neo4j.exceptions.ClientError as exc:
-                raise BadRequest(f"query refused: {exc.message}", code=exc.code) from exc
+        except neo4j.exceptions.ClientError as exc:
+            if "TransactionTimedOut" in (exc.code or ""):
+                raise Timeout(f"the query did not finish within {timeout_s:g} s and was stopped",
+                              timeout_s=timeout_s) from exc
+            raise BadRequest(f"query refused: {exc.message}", code=exc.code) from exc
+        finally:
+            self._query_slots.release()
 
     def plans(self) -> list[NodeRecord]:
         records = self._read("MATCH (p:Plan) RETURN p ORDER BY p.created_at DESC")

@@ -92,12 +92,18 @@ class ListPlans(Message, tag="list_plans"):
     """Every Plan node (without its steps), newest first."""
 
 
+MAX_QUERY_TIMEOUT_S = 120.0
+MAX_QUERY_REPLY_BYTES = 4_000_000
+
+
 class Query(Message, tag="query"):
-    """A read-only Cypher query, for inspection. It runs in a read transaction: writes are refused."""
+    """A read-only Cypher query, for inspection: only read clauses, in a read transaction that Neo4j
+    stops after ``timeout_s`` (call with a bus timeout a little longer)."""
 
     cypher: Annotated[str, msgspec.Meta(min_length=1, max_length=10_000)]
     parameters: dict[str, str | int | float | bool] = {}
     limit: Annotated[int, msgspec.Meta(ge=1, le=10_000)] = 200
+    timeout_s: Annotated[float, msgspec.Meta(gt=0, le=MAX_QUERY_TIMEOUT_S)] = 10.0
 
 
 class QueryResult(Message, tag="query_result"):

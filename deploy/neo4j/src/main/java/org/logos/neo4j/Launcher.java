@@ -7,10 +7,14 @@ import java.nio.file.Path;
 import java.nio.file.StandardCopyOption;
 import java.nio.file.attribute.PosixFilePermissions;
 import java.security.SecureRandom;
+import java.time.Duration;
 import java.util.Base64;
+import java.util.List;
 import java.util.Map;
 import java.util.concurrent.CountDownLatch;
 
+import inet.ipaddr.IPAddressString;
+import org.neo4j.configuration.GraphDatabaseInternalSettings;
 import org.neo4j.configuration.GraphDatabaseSettings;
 import org.neo4j.configuration.connectors.BoltConnector;
 import org.neo4j.configuration.connectors.HttpConnector;
@@ -25,7 +29,12 @@ import org.neo4j.graphdb.GraphDatabaseService;
  * <p>Options (each also read from an environment variable):
  * --data-dir (LOGOS_NEO4J_DATA, required), --host (LOGOS_NEO4J_HOST, default 127.0.0.1),
  * --port (LOGOS_NEO4J_PORT, default 7687), --auth on|off (LOGOS_NEO4J_AUTH, default on),
- * --pagecache (LOGOS_NEO4J_PAGECACHE, default 128m). Heap is set with the JVM's -Xmx.
+ * --pagecache (LOGOS_NEO4J_PAGECACHE, default 128m), --tx-timeout seconds (LOGOS_NEO4J_TX_TIMEOUT,
+ * default 120), --tx-memory (LOGOS_NEO4J_TX_MEMORY, default 128m). Heap is set with the JVM's -Xmx.
+ *
+ * <p>Locked down: LOAD CSV may read no file (file URLs off, import root an empty folder) and fetch no
+ * URL (every IPv4 and IPv6 address is blocked for Cypher); every transaction ends after the timeout
+ * and may use at most the transaction memory.
  *
  * <p>With auth on, the password of user "neo4j" is generated on first start and kept in
  * DATA/auth/password (mode 600). Readiness: DATA/ready is written (with the Bolt URI) once the
@@ -35,7 +44,24 @@ public final class Launcher {
 
     private Launcher() {}
 
-    public static void main(String[] argv) throws Exception {
+    /** An empty folder, owner-only, as the import root: even a file URL that got through finds nothing. */
+    private static Path emptyImportRoot(Path dataDir) throws IOException {
+        Path root = dataDir.resolve("import-empty");
+        Files.createDirectories(root);
+        Files.setPosixFilePermissions(root, PosixFilePermissions.fromString("rwx------"));
+        return root;
+    }
+
+    public static void main(String[] argv) {
+        try {
+            run(argv);
+        } catch (Exception e) {
+            e.printStackTrace();
+            System.exit(1);
+        }
+    }
+
+    private static void run(String[] argv) throws Exception {
         Map<String, String> opts = Options.parse(argv);
         Path dataDir = Path.of(opts.get("data-dir")).toAbsolutePath();
         String host = opts.get("host");
@@ -52,6 +78,13 @@ public final class Launcher {
                 .setConfig(HttpConnector.enabled, false)
                 .setConfig(GraphDatabaseSettings.auth_enabled, auth)
                 .setConfig(GraphDatabaseSettings.pagecache_memory, parseBytes(opts.get("pagecache")))
+                .setConfig(GraphDatabaseSettings.allow_file_urls, false)
+                .setConfig(GraphDatabaseSettings.load_csv_file_url_root, emptyImportRoot(dataDir))
+                .setConfig(GraphDatabaseInternalSettings.cypher_ip_blocklist,
+                        List.of(new IPAddressString("0.0.0.0/0"), new IPAddressString("::/0")))
+                .setConfig(GraphDatabaseSettings.transaction_timeout,
+                        Duration.ofSeconds(Long.parseLong(opts.get("tx-timeout"))))
+                .setConfig(GraphDatabaseSettings.memory_transaction_max_size, parseBytes(opts.get("tx-memory")))
                 .build();
 
         CountDownLatch stopped = new CountDownLatch(1);

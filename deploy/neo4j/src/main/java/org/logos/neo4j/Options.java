@@ -12,6 +12,8 @@ final class Options {
         {"port", "LOGOS_NEO4J_PORT", "7687"},
         {"auth", "LOGOS_NEO4J_AUTH", "on"},
         {"pagecache", "LOGOS_NEO4J_PAGECACHE", "128m"},
+        {"tx-timeout", "LOGOS_NEO4J_TX_TIMEOUT", "120"},
+        {"tx-memory", "LOGOS_NEO4J_TX_MEMORY", "128m"},
     };
 
     private Options() {}
@@ -52,6 +54,6 @@ final class Options {
     private static IllegalArgumentException usage(String why) {
         return new IllegalArgumentException(why
                 + "\nusage: launcher --data-dir DIR [--host 127.0.0.1] [--port 7687] [--auth on|off]"
-                + " [--pagecache 128m]");
+                + " [--pagecache 128m] [--tx-timeout 120] [--tx-memory 128m]");
     }
 }
