@@ -8,7 +8,7 @@ from collections.abc import Iterable
 from logos_shared.domain import DomainModel, Goal
 from logos_shared.facts import Fact
 
-from logos_sophia.planning.grounding import GroundingFailure, Task, ground
+from logos_sophia.planning.grounding import GroundingFailure, GroundingInterrupted, Task, ground
 from logos_sophia.planning.plan import (
     LimitReached,
     PlanFound,
@@ -18,7 +18,15 @@ from logos_sophia.planning.plan import (
     Unsolvable,
     build_plan,
 )
+from logos_sophia.planning.anytime import improve
+from logos_sophia.planning.optimal import astar_search
 from logos_sophia.planning.search import greedy_search, shorten
+
+# ``quality="small-optimal"``: tasks up to this many ground actions get an A* search first, for at
+# most this many expansions; beyond either bound the greedy search's first plan is taken
+SMALL_TASK_OPS = 2000
+SMALL_TASK_EXPANSIONS = 20000
+QUALITIES = ("first", "anytime", "optimal", "small-optimal")
 
 
 def solve(
@@ -30,6 +38,8 @@ def solve(
     exclude_actions: Iterable[object] = (),
     exclude_schemas: Iterable[str] = (),
     shorten_plan: bool = True,
+    quality: str = "first",
+    memory_limit_mb: float | None = None,
 ) -> PlanResult:
     """Plan from the model's current facts to ``goal``.
 
@@ -38,21 +48,48 @@ def solve(
     must not use (signatures like ``"MoveToPlace(gripper, red_block, red_block, target_bin)"``,
     ``(schema, args)`` pairs or plan steps); ``exclude_schemas`` lists schema names to leave out.
 
+    ``quality`` picks the search: ``"first"`` the greedy search's first plan (fast, not
+    necessarily cheapest); ``"anytime"`` that plan improved until ``time_limit`` by weighted A*
+    searches of falling weight (the cheapest found); ``"optimal"`` A* with an admissible heuristic (a cheapest plan, or a
+    limit); ``"small-optimal"`` a cheapest plan when the task is small enough for A* to settle it
+    quickly (``SMALL_TASK_OPS``, ``SMALL_TASK_EXPANSIONS``), else the first plan. The agent plans
+    its own goals with ``"small-optimal"``.
+
+    ``memory_limit_mb`` bounds the process's resident memory during the search (checked every
+    few hundred expansions): past it the result is ``LimitReached("memory")``.
+
     Returns ``PlanFound``, ``Unsolvable`` (with a reason) or ``LimitReached``; raises
     ``PlanningModelError`` on a malformed model or goal.
     """
+    if quality not in QUALITIES:
+        raise ValueError(f"quality must be one of {', '.join(QUALITIES)}, not {quality!r}")
+    memory_limit = None if memory_limit_mb is None else int(memory_limit_mb * 2**20)
     t0 = time.perf_counter()
     if not isinstance(goal, Goal):
         goal = Goal(facts=tuple(goal))
     deadline = None if time_limit is None else t0 + time_limit
-    task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas)
+    try:
+        task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas,
+                      deadline=deadline)
+    except GroundingInterrupted:
+        t1 = time.perf_counter()
+        return LimitReached("time", SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
     t1 = time.perf_counter()
     if isinstance(task, GroundingFailure):
         stats = SearchStats(grounding_s=t1 - t0, total_s=t1 - t0)
         return Unsolvable(task.reason, task.unreachable + task.negated, stats)
     if deadline is not None and t1 > deadline:
         return LimitReached("time", _stats(task, None, t0, t1, t1))
-    outcome = greedy_search(task, deadline=deadline, node_limit=node_limit)
+    outcome = None
+    if quality == "optimal":
+        outcome = astar_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
+    elif quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS:
+        budget = SMALL_TASK_EXPANSIONS if node_limit is None else min(node_limit, SMALL_TASK_EXPANSIONS)
+        outcome = astar_search(task, deadline=deadline, node_limit=budget, memory_limit=memory_limit)
+        if outcome.status == "nodes":
+            outcome = None
+    if outcome is None:
+        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
     t2 = time.perf_counter()
     if outcome.status == "exhausted":
         return Unsolvable(
@@ -61,13 +98,106 @@ def solve(
             (),
             _stats(task, outcome, t0, t1, t2),
         )
-    if outcome.status in ("time", "nodes"):
+    if outcome.status in ("time", "nodes", "memory"):
         return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
     ops = shorten(task, outcome.plan) if shorten_plan else outcome.plan
+    if quality == "anytime":
+        ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
     steps = [_step(task, i, o) for i, o in enumerate(ops)]
     plan = build_plan(steps, model.facts, goal)
     t3 = time.perf_counter()
     return PlanFound(plan, _stats(task, outcome, t0, t1, t3))
+
+
+def solve_pddl(
+    domain_path: str,
+    problem_path: str,
+    *,
+    time_limit: float | None = 60.0,
+    node_limit: int | None = None,
+    quality: str = "first",
+    memory_limit_mb: float | None = None,
+) -> PlanResult:
+    """Plan a PDDL domain and problem read directly (every construct the reader accepts: ADL,
+    derived predicates, action costs) and return the plan with its causal structure.
+
+    Each step's ``requires`` and ``requires_not`` hold its precondition *and the conditions of
+    the conditional effects that fired*; its ``causes`` and ``deletes`` are what changed in the
+    state, derived facts included (a step causes the derived facts that hold after it and not
+    before). So a causal link names the step whose effect, under its condition, or whose change
+    to an axiom's body made a fact true for its consumer. Static facts (never changed) are left
+    out of the links. Raises ``PddlError`` or ``PlanningModelError`` on bad input.
+    """
+    from logos_sophia.planning.pddl import load
+
+    if quality not in QUALITIES:
+        raise ValueError(f"quality must be one of {', '.join(QUALITIES)}, not {quality!r}")
+    memory_limit = None if memory_limit_mb is None else int(memory_limit_mb * 2**20)
+    t0 = time.perf_counter()
+    deadline = None if time_limit is None else t0 + time_limit
+    model, lite_goal = load(domain_path, problem_path, lite=True)
+    try:
+        task = ground(model, lite_goal, deadline=deadline)
+    except GroundingInterrupted:
+        t1 = time.perf_counter()
+        return LimitReached("time", SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
+    t1 = time.perf_counter()
+    if isinstance(task, GroundingFailure):
+        return Unsolvable(task.reason, tuple(Fact(f.predicate, f.args) for f in task.unreachable + task.negated),
+                          SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
+    if quality == "optimal" or (quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS):
+        outcome = astar_search(task, deadline=deadline, memory_limit=memory_limit,
+                               node_limit=node_limit if quality == "optimal" else SMALL_TASK_EXPANSIONS)
+        if outcome.status == "nodes" and quality == "small-optimal":
+            outcome = None
+    else:
+        outcome = None
+    if outcome is None:
+        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit,
+                                unit_costs=model.general_cost)
+    t2 = time.perf_counter()
+    if outcome.status == "exhausted":
+        return Unsolvable(f"search space exhausted ({outcome.expanded} states): no sequence of actions reaches "
+                          "the goal", (), _stats(task, outcome, t0, t1, t2))
+    if outcome.status != "found":
+        return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
+    ops = outcome.plan if quality in ("optimal", "small-optimal") else shorten(task, outcome.plan)
+    if quality == "anytime":
+        ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
+    steps, init, goal = _task_steps(task, ops)
+    plan = build_plan(steps, init, goal)
+    return PlanFound(plan, _stats(task, outcome, t0, t1, time.perf_counter()))
+
+
+def _task_steps(task: Task, ops: list[int]) -> tuple[list[PlanStep], list[Fact], Goal]:
+    """Plan steps of a grounded task's plan, with the effects that fired (see ``solve_pddl``)."""
+    facts = [Fact(f.predicate, f.args) for f, _ in task.facts]
+    positive = [p for _, p in task.facts]
+
+    def split(ids) -> tuple[tuple[Fact, ...], tuple[Fact, ...]]:
+        pos = tuple(sorted(facts[i] for i in ids if positive[i]))
+        neg = tuple(sorted(facts[i] for i in ids if not positive[i]))
+        return pos, neg
+
+    steps = []
+    state = task.init
+    for k, o in enumerate(ops):
+        cond = set(task.pre[o])
+        for c, _, _ in (task.cond[o] if task.cond is not None else ()):
+            if c <= state:
+                cond |= c
+        nxt = task.successor(state, o)
+        requires, requires_not = split(cond)
+        steps.append(PlanStep(
+            index=k, schema=task.names[o], args=task.args[o], cost=float(task.costs[o]),
+            requires=requires, requires_not=requires_not,
+            causes=tuple(sorted(facts[i] for i in nxt - state if positive[i])),
+            deletes=tuple(sorted(facts[i] for i in state - nxt if positive[i])),
+        ))
+        state = nxt
+    init = [facts[i] for i in task.init if positive[i]]
+    goal_pos, goal_neg = split(task.goal)
+    return steps, init, Goal(goal_pos, goal_neg)
 
 
 def _stats(task: Task, outcome, t0: float, t1: float, t2: float) -> SearchStats:
