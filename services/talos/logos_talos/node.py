@@ -148,7 +148,8 @@ class TalosNode(Node):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
         if armed.stop:
             log.info("stopping after %s, as a scenario disturbance asked", outcome.step)
-            self._stopping = True
+            self._stopping = True  # from here on every request is refused
+            # the signal stops the node as `logos down` would; the short wait lets this reply go out first
             threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGTERM)).start()
             return outcome
         push = armed.push
