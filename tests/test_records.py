@@ -124,6 +124,8 @@ def test_an_entity_view_round_trips_through_its_records(domain):
     assert back == msgspec.structs.replace(wall, ancestry=(("Obstacle",), ("Object",)))
     untyped, none = records.entity_records(msgspec.structs.replace(wall, kind=None), concept_uuids)
     assert none == () and records.entity_view(untyped, Taxonomy([untyped], [])).kind is None
+    with raises_naming("IS_A", record="wall"):
+        records.entity_records(msgspec.structs.replace(wall, kind="Unicorn"), concept_uuids)
 
 
 def test_concepts_round_trip_and_the_taxonomy_walks_up_by_levels(domain):
@@ -196,6 +198,8 @@ def test_a_domain_model_round_trips_with_costs_negative_preconditions_and_constr
     assert records.domain_uuids(change.upsert_nodes) == uuids
     again, _ = records.model_change(back, "pddl:stacking/p1")
     assert {n.uuid: n for n in again.upsert_nodes} == {n.uuid: n for n in change.upsert_nodes}
+    with raises_naming("IS_A", record="c"):
+        records.model_change(msgspec.structs.replace(MODEL, entities=(Entity("c", "Cylinder"),)), "s")
 
 
 def test_a_schema_without_cost_costs_one_and_malformed_schemas_name_the_property():

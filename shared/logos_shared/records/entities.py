@@ -12,7 +12,7 @@ from collections.abc import Iterable, Mapping
 import msgspec
 
 from logos_shared.graph import NodeRecord, PropertyValue, RelRecord
-from logos_shared.records._props import Props, put
+from logos_shared.records._props import InvalidRecord, Props, put
 
 ENTITY = "Entity"
 CONCEPT = "Concept"
@@ -161,7 +161,7 @@ def entity_records(view: EntityView, concept_uuids: Mapping[str, str]) -> tuple[
     node = NodeRecord(view.uuid, (ENTITY,), _common(props, view))
     if view.kind is None:
         return node, ()
-    return node, (RelRecord(IS_A, view.uuid, concept_uuids[view.kind]),)
+    return node, (RelRecord(IS_A, view.uuid, concept_uuid(concept_uuids, view.kind, view.name)),)
 
 
 def concept_records(view: ConceptView, concept_uuids: Mapping[str, str]) -> tuple[NodeRecord, tuple[RelRecord, ...]]:
@@ -169,7 +169,14 @@ def concept_records(view: ConceptView, concept_uuids: Mapping[str, str]) -> tupl
     node = NodeRecord(view.uuid, (CONCEPT,), _common({"name": view.name}, view))
     if view.parent is None:
         return node, ()
-    return node, (RelRecord(IS_A, view.uuid, concept_uuids[view.parent]),)
+    return node, (RelRecord(IS_A, view.uuid, concept_uuid(concept_uuids, view.parent, view.name)),)
+
+
+def concept_uuid(concept_uuids: Mapping[str, str], concept: str, of: str) -> str:
+    """The uuid of a Concept by name; raises `InvalidRecord` naming ``of``'s IS_A when there is none."""
+    if concept not in concept_uuids:
+        raise InvalidRecord(of, IS_A, f"no Concept named {concept!r}")
+    return concept_uuids[concept]
 
 
 def uuids_by_name(nodes: Iterable[NodeRecord], label: str) -> dict[str, str]:

@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable
 from logos_shared.domain import DomainModel, Entity, Parameter, Predicate, Schema, TypeDef
 from logos_shared.graph import GraphChange, NodeRecord, PropertyValue, RelRecord
 from logos_shared.records._props import InvalidRecord, Props, put
-from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy
+from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy, concept_uuid
 from logos_shared.records.facts import WORLD, current_facts, fact_of, state_records, template_node
 
 PROCESS = "Process"
@@ -151,7 +151,7 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
         pid = uid(f"param:{schema.name}:{param.name}")
         nodes.append(NodeRecord(pid, (PARAMETER,), {"name": param.name, "index": i, **scoped}))
         rels.append(RelRecord(HAS_PARAMETER, sid, pid))
-        rels.append(RelRecord(IS_A, pid, concept_uuids[param.type]))
+        rels.append(RelRecord(IS_A, pid, concept_uuid(concept_uuids, param.type, f"{schema.name} {param.name}")))
     for field, rel in CONDITIONS.items():
         for template in getattr(schema, field):
             tid = uid(f"template:{schema.name}:{template}")
@@ -173,12 +173,13 @@ def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tup
     for name, extra in types:
         concepts[name] = uid(f"type:{name}")
         nodes.append(NodeRecord(concepts[name], (CONCEPT,), {"name": name, **extra, **scoped}))
-    rels += [RelRecord(IS_A, concepts[t.name], concepts[t.parent]) for t in model.types if t.parent is not None]
+    rels += [RelRecord(IS_A, concepts[t.name], concept_uuid(concepts, t.parent, t.name))
+             for t in model.types if t.parent is not None]
     uuids: dict[str, str] = {}
     for entity in list(model.entities) + [Entity(WORLD, WORLD_TYPE)]:
         uuids[entity.name] = uid(f"entity:{entity.name}")
         nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, **scoped}))
-        rels.append(RelRecord(IS_A, uuids[entity.name], concepts[entity.type]))
+        rels.append(RelRecord(IS_A, uuids[entity.name], concept_uuid(concepts, entity.type, entity.name)))
     for schema in model.schemas:
         schema_nodes, schema_rels = schema_records(schema, uid, concepts, scope)
         uuids[schema.name] = schema_nodes[0].uuid
