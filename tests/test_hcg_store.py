@@ -12,6 +12,7 @@ import uuid as uuid_mod
 import neo4j
 import pytest
 
+from logos_shared import records
 from logos_shared.errors import BadRequest, NotFound, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
@@ -90,6 +91,13 @@ def test_typed_reads(bus, loaded):
     entities = bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
     names = {n.properties["name"] for n in entities.nodes if "Entity" in n.labels}
     assert {"red_block", "blue_block", "green_block", "target_bin", "table", "gripper"} <= names
+    # the whole taxonomy, also the Concepts no entity is (a Cup), with their words and parents
+    taxonomy = bus.call(hcg.GET_CONCEPTS, hcg.GetConcepts())
+    assert all("Concept" in n.labels for n in taxonomy.nodes)
+    concepts = {c.name: c for c in records.concepts(taxonomy.nodes, taxonomy.rels)}
+    assert concepts["Cup"].parent == "Container" and "mug" in concepts["Cup"].synonyms
+    assert concepts["Block"].parent == "Place" and concepts["Object"].parent is None
+    assert "Cup" not in {c.name for c in records.concepts(entities.nodes, entities.rels)}
 
 
 def test_unknown_ids_and_malformed_requests(bus, loaded):

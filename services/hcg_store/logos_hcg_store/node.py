@@ -53,6 +53,7 @@ class HcgStoreNode(Node):
         self.serve(msg.GET_CURRENT_STATE, lambda r: msg.Facts(facts=hcg.current_states(r.entity, r.scope)))
         self.serve(msg.GET_DOMAIN_MODEL, lambda r: hcg.domain_model(r.scope))
         self.serve(msg.GET_ENTITIES, lambda r: msg.Subgraph(*hcg.entities(r.scope)))
+        self.serve(msg.GET_CONCEPTS, lambda r: msg.Subgraph(*hcg.concepts(r.scope)))
         self.serve(msg.QUERY, hcg.query)
         self.serve(msg.LIST_PLANS, lambda r: msg.Subgraph(nodes=hcg.plans()))
         self.serve(msg.GET_PLAN, lambda r: msg.Subgraph(*hcg.plan(r.plan)))

@@ -121,6 +121,10 @@ class HcgService:
         nodes, rels = self.store.entities(scope)
         return tuple(nodes), tuple(rels)
 
+    def concepts(self, scope: str = "") -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
+        nodes, rels = self.store.concepts(scope)
+        return tuple(nodes), tuple(rels)
+
     def plan(self, plan: str) -> tuple[tuple[NodeRecord, ...], tuple[RelRecord, ...]]:
         found = self.store.plan(plan)
         if found is None:

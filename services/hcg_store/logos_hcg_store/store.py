@@ -328,6 +328,15 @@ class GraphStore:
             scope=scope,
         )
 
+    def concepts(self, scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
+        """Every Concept of a scope and the IS_A relationships among them."""
+        return self.subgraph(
+            "MATCH (c:Concept) WHERE coalesce(c.scope, '') = $scope WITH collect(c) AS nodes "
+            "UNWIND nodes AS a OPTIONAL MATCH (a)-[r:IS_A]->(b) WHERE b IN nodes "
+            "RETURN nodes, collect(r) AS rels",
+            scope=scope,
+        )
+
     def domain_subgraph(self, scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
         """Everything the planner's domain model of a scope is made of: concepts, entities, schemas
         with their parameters and templates, and the current states."""

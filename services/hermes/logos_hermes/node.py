@@ -10,7 +10,6 @@ from __future__ import annotations
 import logging
 import sys
 
-from logos_shared import records
 from logos_shared.errors import LogosError, Unavailable
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hmsg
@@ -63,7 +62,7 @@ class HermesNode(Node):
             entities = self.bus.call(hmsg.GET_ENTITIES, hmsg.GetEntities(), timeout=5.0)
             model = self.bus.call(hmsg.GET_DOMAIN_MODEL, hmsg.GetDomainModel(), timeout=10.0)
             if self._concepts_stale:
-                self._fetch_concepts(entities)
+                self._fetch_concepts()
         except LogosError as exc:
             raise Unavailable(f"hcg-store did not answer: {exc}", service="hcg-store") from exc
         nodes = {n.uuid: n for n in entities.nodes}
@@ -72,19 +71,12 @@ class HermesNode(Node):
         rels = list(entities.rels) + self._concept_rels
         return World.from_records(nodes.values(), rels, model.model, model.revision)
 
-    def _fetch_concepts(self, entities: hmsg.Subgraph) -> None:
+    def _fetch_concepts(self) -> None:
         """Every Concept with its synonyms (GET_ENTITIES has only those above some entity: a Cup that no
         entity is would be missing, and "mug" would not be known as a Cup)."""
-        taxonomy = records.Taxonomy(entities.nodes, entities.rels)
-        roots = [c for c in records.concepts(entities.nodes, entities.rels) if not taxonomy.direct(c.uuid)]
-        found: dict[str, NodeRecord] = {}
-        rels: list[RelRecord] = []
-        for root in roots:
-            hood = self.bus.call(hmsg.GET_NEIGHBOURHOOD, hmsg.GetNeighbourhood(uuid=root.uuid, depth=4), timeout=10.0)
-            found.update({n.uuid: n for n in hood.nodes if "Concept" in n.labels})
-            rels += [r for r in hood.rels if r.type == "IS_A"]
-        self._concepts = found
-        self._concept_rels = [r for r in rels if r.start in found and r.end in found]
+        taxonomy = self.bus.call(hmsg.GET_CONCEPTS, hmsg.GetConcepts(), timeout=10.0)
+        self._concepts = {n.uuid: n for n in taxonomy.nodes}
+        self._concept_rels = list(taxonomy.rels)
         self._concepts_stale = False
 
     def health_detail(self) -> dict[str, str]:

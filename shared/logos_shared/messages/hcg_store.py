@@ -84,6 +84,13 @@ class GetEntities(Message, tag="get_entities"):
     scope: Scope = ""
 
 
+class GetConcepts(Message, tag="get_concepts"):
+    """Every Concept of a scope (the whole taxonomy, with synonyms and descriptions) and the IS_A links
+    among them."""
+
+    scope: Scope = ""
+
+
 class GetPlan(Message, tag="get_plan"):
     plan: Uuid
 
@@ -180,6 +187,7 @@ GET_REQUIREMENTS = Endpoint(SERVICE, "get_requirements", GetRequirements, Facts)
 GET_CURRENT_STATE = Endpoint(SERVICE, "get_current_state", GetCurrentState, Facts)
 GET_DOMAIN_MODEL = Endpoint(SERVICE, "get_domain_model", GetDomainModel, DomainModelReply)
 GET_ENTITIES = Endpoint(SERVICE, "get_entities", GetEntities, Subgraph)
+GET_CONCEPTS = Endpoint(SERVICE, "get_concepts", GetConcepts, Subgraph)
 GET_PLAN = Endpoint(SERVICE, "get_plan", GetPlan, Subgraph)
 LIST_PLANS = Endpoint(SERVICE, "list_plans", ListPlans, Subgraph)
 QUERY = Endpoint(SERVICE, "query", Query, QueryResult)
@@ -191,12 +199,12 @@ CHANGES = Topic("hcg/changes", ChangeEvent)
 
 Request = (
     GetNode | GetNeighbourhood | FindCauses | GetRequirements | GetCurrentState | GetDomainModel | GetEntities
-    | GetPlan | ListPlans | Query
+    | GetConcepts | GetPlan | ListPlans | Query
     | Search | Resync | Commit
 )
 
 ENDPOINTS = (
     HEALTH, GET_NODE, GET_NEIGHBOURHOOD, FIND_CAUSES, GET_REQUIREMENTS, GET_CURRENT_STATE, GET_DOMAIN_MODEL,
-    GET_ENTITIES, GET_PLAN, LIST_PLANS, QUERY, SEARCH, RESYNC, COMMIT,
+    GET_ENTITIES, GET_CONCEPTS, GET_PLAN, LIST_PLANS, QUERY, SEARCH, RESYNC, COMMIT,
 )
 TOPICS = (CHANGES,)
