@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import http.server
 import os
-import threading
 import signal
+import threading
+from pathlib import Path
 
 import neo4j
 import pytest
