@@ -34,7 +34,7 @@ def loaded(config, hcg_services):
     result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "loaded pick_and_place.ttl" in result.stdout
+    assert "loaded pick_and_place:" in result.stdout
     return load_domain(default_domain_path())
 
 

@@ -5,7 +5,7 @@
   hierarchy of the labels.
 - `records_to_rdf()` / `rdf_to_records()` are the mapping between `NodeRecord` / `RelRecord` and RDF.
   The rules are documented at the top of ``ontology/core.ttl``.
-- `load_domain(path)` turns a domain Turtle file into the `GraphChange` that loads it into the HCG.
+- `load_domain(path)` turns a domain folder (or one Turtle file) into the `GraphChange` that loads it into the HCG.
 - `state_fact()` / `fact_properties()` convert between State(Template) nodes and `Fact`.
 """
 
@@ -402,21 +402,31 @@ def rdf_to_records(graph: Graph, ontology: Ontology | None = None) -> tuple[tupl
 # Domains
 # ------------------------------------------------------------------------------------------------
 def load_domain(path: str | os.PathLike[str], ontology: Ontology | None = None) -> GraphChange:
-    """The change that loads a domain Turtle file into the HCG (what ``logos ontology load`` commits).
+    """The change that loads a domain into the HCG (what ``logos ontology load`` commits).
 
-    The file is read together with the core ontology (so its classes are known); only domain nodes and
-    relationships come out, never the core vocabulary itself.
+    ``path`` is a domain folder (its imports' taxonomy and schemas, its own, and its default scene are
+    read: see `logos_shared.domains`), a domain name, or a single Turtle file. The files are read
+    together with the core ontology (so their classes are known); only domain nodes and relationships
+    come out, never the core vocabulary itself. A malformed file raises `DomainError` naming it.
     """
+    from logos_shared.domains import DomainError, resolve
+
     onto = ontology or load_ontology()
+    source = Path(path)
+    files = (source,) if source.suffix == ".ttl" else resolve(source if source.is_dir() else str(path)).turtle_files()
     g = Graph()
-    g.parse(str(path), format="turtle")
+    for file in files:
+        try:
+            g.parse(str(file), format="turtle")
+        except Exception as exc:  # rdflib raises parser-specific exceptions of many kinds
+            raise DomainError(f"not valid Turtle: {exc}", file=file) from exc
     nodes, rels = rdf_to_records(g, onto)
     return GraphChange(upsert_nodes=nodes, upsert_rels=rels)
 
 
 def default_domain_path(name: str = "pick_and_place") -> Path:
-    """``ontology/domains/<name>.ttl``."""
-    return default_ontology_dir() / "domains" / f"{name}.ttl"
+    """``ontology/domains/<name>``: the folder of a domain."""
+    return default_ontology_dir() / "domains" / name
 
 
 # ------------------------------------------------------------------------------------------------

@@ -79,13 +79,15 @@ def cmd_schema(args, out: Output) -> int:
 def cmd_ontology_load(args, out: Output) -> int:
     from logos_shared.bus import Bus
     from logos_shared.messages import hcg_store as hcg
-    from logos_shared.ontology import default_domain_path, load_domain
+    from logos_shared.domains import DomainError
+    from logos_shared.ontology import load_domain
 
-    path = Path(args.domain) if args.domain.endswith(".ttl") else default_domain_path(args.domain)
-    if not path.exists():
-        out.error(f"no domain file {path}")
-        return EXIT_USAGE
-    change = load_domain(path)
+    path = Path(args.domain)
+    try:
+        change = load_domain(path if path.suffix == ".ttl" or path.is_dir() else args.domain)
+    except DomainError as exc:
+        out.error(f"domain {args.domain}: {exc}")
+        return EXIT_USAGE if not path.exists() else EXIT_FAILED
     config = load_config()
     with Bus(config.bus) as bus:
         reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"ontology load {path.name}"), timeout=60)
@@ -277,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     onto = sub.add_parser("ontology", help="the ontology and domain knowledge in the HCG")
     onto_sub = onto.add_subparsers(dest="action", required=True, metavar="ACTION")
     load = onto_sub.add_parser("load", help="load a domain (with the core vocabulary it uses) into the HCG")
-    load.add_argument("--domain", default="pick_and_place", help="a domain name in ontology/domains or a .ttl path")
+    load.add_argument("--domain", default="pick_and_place", help="a domain: a name in ontology/domains, a domain folder, or a .ttl file")
     load.set_defaults(run=cmd_ontology_load)
     demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
     demo.add_argument("--scenario", default="pick-and-place",

@@ -1,14 +1,15 @@
 """Plans and sophia's explanations in English: one sentence per causal link, naming the entities.
 
 ``Grasp(gripper, red_block, table) makes the gripper hold the red block, which
-Release(gripper, red_block, target_bin) needs.`` Facts read through a small table of predicate
-phrasings (data, below); a predicate not in it reads as ``pred(a, b) holds``.
+Release(gripper, red_block, target_bin) needs.`` Facts read through the domain's predicate phrasings
+(its ``words.toml``); a predicate without one reads as ``pred(a, b) holds``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+from logos_shared.domains import PredicateWords, domain_words
 from logos_shared.facts import Fact
 from logos_shared.plans import (
     GOAL,
@@ -24,15 +25,6 @@ from logos_shared.plans import (
     StepNotNeeded,
 )
 
-PHRASES: dict[str, tuple[str, str]] = {
-    # predicate: (what a step does to make it true, the state itself)
-    "in": ("puts {0} in {1}", "{0} is in {1}"),
-    "on": ("puts {0} on {1}", "{0} is on {1}"),
-    "holding": ("makes {0} hold {1}", "{0} holds {1}"),
-    "arm_at": ("brings {0} to {1}", "{0} is at {1}"),
-    "gripper_empty": ("leaves {0} empty", "{0} is empty"),
-}
-
 Namer = Callable[[str], str]
 
 
@@ -45,9 +37,11 @@ def default_namer(name: str) -> str:
 class Renderer:
     """Renders facts, steps and links of one plan; ``namer`` names entities (a `World` knows types)."""
 
-    def __init__(self, plan: Plan, namer: Namer = default_namer) -> None:
+    def __init__(self, plan: Plan, namer: Namer = default_namer,
+                 said: dict[str, PredicateWords] | None = None) -> None:
         self.plan = plan
         self.namer = namer
+        self.said = said if said is not None else domain_words().predicates
 
     def step(self, i: int) -> str:
         if i == INIT:
@@ -65,23 +59,30 @@ class Renderer:
         """What a step does: ``makes the gripper hold the red block``."""
         if negated:
             return f"makes it false that {self.state(fact)}"
-        phrase = PHRASES.get(fact.predicate)
-        if phrase is None or phrase[0].count("{") != len(fact.args):
+        phrase = self.said.get(fact.predicate)
+        if phrase is None or phrase.achieves.count("{") != len(fact.args):
             return f"makes {fact} true"
-        return phrase[0].format(*self._args(fact))
+        return phrase.achieves.format(*self._args(fact))
 
     def state(self, fact: Fact) -> str:
         """The fact as a state: ``the gripper holds the red block``."""
-        phrase = PHRASES.get(fact.predicate)
-        if phrase is None or phrase[1].count("{") != len(fact.args):
+        phrase = self.said.get(fact.predicate)
+        if phrase is None or phrase.state.count("{") != len(fact.args):
             return f"{fact} holds"
-        return phrase[1].format(*self._args(fact))
+        return phrase.state.format(*self._args(fact))
+
+    def not_state(self, fact: Fact) -> str:
+        """The fact as false: the domain's negated phrasing, else ``it is not the case that …``."""
+        phrase = self.said.get(fact.predicate)
+        if phrase is not None and phrase.negated and phrase.negated.count("{") == len(fact.args):
+            return phrase.negated.format(*self._args(fact))
+        return f"it is not the case that {self.state(fact)}"
 
     def link(self, link: CausalLink) -> str:
         """One sentence for one causal link."""
         need = "the goal requires" if link.consumer == GOAL else f"{self.step(link.consumer)} needs"
         if link.producer == INIT:
-            state = f"it is not the case that {self.state(link.fact)}" if link.negated else self.state(link.fact)
+            state = self.not_state(link.fact) if link.negated else self.state(link.fact)
             return _sentence(f"initially {state}, which {need}")
         return _sentence(f"{self.step(link.producer)} {self.achieves(link.fact, link.negated)}, which {need}")
 
@@ -118,17 +119,21 @@ def _sentence(text: str) -> str:
     return (text[0].upper() + text[1:] + ("" if text.endswith(".") else ".")) if text else text
 
 
-def explain_plan(plan: Plan, namer: Namer = default_namer) -> list[str]:
+Said = dict[str, PredicateWords]
+
+
+def explain_plan(plan: Plan, namer: Namer = default_namer, said: Said | None = None) -> list[str]:
     """One sentence per causal link of the plan, in plan order of the consumers."""
-    r = Renderer(plan, namer)
+    r = Renderer(plan, namer, said)
     order = sorted(plan.causal_links, key=lambda l: (l.consumer if l.consumer >= 0 else len(plan.steps) + 1,
                                                       l.producer))
     return [r.link(link) for link in order]
 
 
-def explain_answer(plan: Plan, answer: Explanation, namer: Namer = default_namer) -> list[str]:
+def explain_answer(plan: Plan, answer: Explanation, namer: Namer = default_namer,
+                   said: Said | None = None) -> list[str]:
     """Sentences for one of sophia's answers about the plan (one per causal link of a justification)."""
-    r = Renderer(plan, namer)
+    r = Renderer(plan, namer, said)
     if isinstance(answer, StepJustification):
         return [r.link(link) for link in answer.chain]
     if isinstance(answer, StepNotNeeded):
@@ -141,5 +146,8 @@ def explain_answer(plan: Plan, answer: Explanation, namer: Namer = default_namer
     raise TypeError(f"not an explanation: {type(answer).__name__}")
 
 
-def explain(plan: Plan, answer: Explanation | None = None, namer: Namer = default_namer) -> list[str]:
-    return explain_plan(plan, namer) if answer is None else explain_answer(plan, answer, namer)
+def explain(plan: Plan, answer: Explanation | None = None, namer: Namer = default_namer,
+            said: Said | None = None) -> list[str]:
+    """The plan's causal links in English, or one answer about it; ``said``: the predicates' phrasings
+    (default: every domain's words)."""
+    return explain_plan(plan, namer, said) if answer is None else explain_answer(plan, answer, namer, said)

@@ -1,13 +1,17 @@
-"""Hermes's word lists: colours and their synonyms, extra type words, function words, phrases.
+"""Hermes's own words: the grammar (articles, quantifiers, pronouns, prepositions, position words,
+negation and filler), colours and their synonyms, and the grammar's multi-word expressions.
 
-The world supplies most of the vocabulary (entity names, Concept names and their ``synonyms``);
-these lists add what the HCG does not say: colour synonyms, everyday words for the domain's types,
-and the function words that shape a request. All entries are lowercase.
+Everything about a domain (its type words, verbs, expressions, how its predicates read) comes from the
+domain's ``words.toml`` through `logos_shared.domains`; the world supplies entity names and Concepts.
+All entries are lowercase.
 """
 
 from __future__ import annotations
 
+import functools
 import re
+
+from logos_shared.domains import Phrase
 
 COLOURS: dict[str, tuple[str, ...]] = {
     "red": ("crimson", "scarlet", "ruby", "cherry", "vermilion", "vermillion", "carmine", "maroon",
@@ -34,23 +38,6 @@ for _canon, _syns in COLOURS.items():
     COLOUR_OF[_canon] = (_canon, False)
     for _syn in _syns:
         COLOUR_OF.setdefault(_syn, (_canon, True))
-
-TYPE_WORDS: dict[str, tuple[str, ...]] = {
-    "Block": ("block", "cube", "brick", "piece", "box-shaped", "square", "toy"),
-    "Bin": ("bin", "container", "trash", "trashcan", "garbage", "rubbish", "basket", "bucket", "box", "tray",
-            "receptacle", "crate", "dustbin", "wastebasket", "tub", "bowl"),
-    "Table": ("table", "desk", "workbench", "bench", "tabletop", "worktop", "counter"),
-    "Surface": ("surface",),
-    "Gripper": ("gripper", "hand", "claw", "arm", "robot", "fingers", "grabber", "pincer"),
-    "Pose": ("pose", "position"),
-    "Camera": ("camera", "webcam", "eye"),
-}
-"""Everyday words for the domain's types, beyond the Concepts' own names and synonyms."""
-
-TYPE_OF: dict[str, tuple[str, ...]] = {}
-for _type, _words in TYPE_WORDS.items():
-    for _word in _words:
-        TYPE_OF[_word] = TYPE_OF.get(_word, ()) + (_type,)
 
 DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "its", "some",
                          "any", "another", "other"})
@@ -93,41 +80,27 @@ PHRASES: tuple[tuple[str, str], ...] = (
     (r"\binside of\b", "into"),
     (r"\bout of\b", "outof"),
     (r"\bnext to\b", "next"),
-    (r"\btrash can\b", "trashcan"),
-    (r"\bgarbage can\b", "trashcan"),
-    (r"\bwaste ?(?:paper )?basket\b", "wastebasket"),
-    (r"\bwaste bin\b", "bin"),
-    (r"\bend effector\b", "gripper"),
-    (r"\brobot arm\b", "arm"),
-    (r"\brobot hand\b", "hand"),
-    (r"\b(?:home|starting|start|rest|initial|resting|neutral) (?:position|pose|location|spot)\b", "home"),
-    (r"\bget rid of\b", "discard"),
-    (r"\bdo away with\b", "discard"),
-    (r"\bdispose of\b", "discard"),
-    (r"\b(?:throw|chuck|toss|put|clear|tidy) (?:it |them |that |this )?(?:away|out)\b", "discard"),
-    (r"\bpick up\b", "pickup"),
-    (r"\bpick (it|them|that|this) up\b", r"pickup \1"),
-    (r"\blet go(?: of)?\b", "letgo"),
-    (r"\bhold on to\b", "hold"),
-    (r"\bhold onto\b", "hold"),
-    (r"\bgo back\b", "return"),
-    (r"\bcome back\b", "return"),
-    (r"\bmove back\b", "return"),
-    (r"\bhead back\b", "return"),
     (r"\bwhat's\b", "whats"),
     (r"\bwhat is\b", "whats"),
 )
-"""Multi-word expressions rewritten to one token before tokenising (order matters)."""
+"""Multi-word expressions of the grammar, rewritten to one token before tokenising (order matters);
+a domain's own expressions come from its words and are applied after these."""
 
 _COMPILED = tuple((re.compile(p), r) for p, r in PHRASES)
 _TOKEN = re.compile(r"[a-z0-9_]+|[,;?]")
 
 
-def normalise(text: str) -> str:
-    """Lowercase, unify apostrophes and hyphens, and rewrite the multi-word expressions."""
+@functools.lru_cache(maxsize=8)
+def _compiled(phrases: tuple[Phrase, ...]) -> tuple[tuple[re.Pattern[str], str], ...]:
+    return tuple((re.compile(p.pattern), p.token) for p in phrases)
+
+
+def normalise(text: str, phrases: tuple[Phrase, ...] = ()) -> str:
+    """Lowercase, unify apostrophes and hyphens, and rewrite the multi-word expressions (the grammar's,
+    then the domain's ``phrases``)."""
     text = text.lower().replace("\u2019", "'").replace("-", " ")
     text = re.sub(r"\s+", " ", text).strip()
-    for pattern, repl in _COMPILED:
+    for pattern, repl in _COMPILED + _compiled(phrases):
         text = pattern.sub(repl, text)
     return text
 

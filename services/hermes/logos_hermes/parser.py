@@ -8,7 +8,7 @@ The pipeline, per request:
    the previous relation: ``… and the blue one too``);
 3. chunk each clause into noun phrases (mentions) and cue words, noting the preposition before each;
 4. ground each mention against the live entities: its name words, its type words (Concept names and
-   synonyms, hermes's lexicon), its colour words (with synonyms), position words (left/right), a
+   synonyms, the domain's type words), its colour words (with synonyms), position words (left/right), a
    pronoun's antecedent, or, for words nothing else explains, hcg-store's semantic search;
 5. read the clause with every goal template: fill roles by position and type, use defaults (the only
    gripper, the only bin when the cue says "trash"), rank by cue words, prepositions and embedding
@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from logos_shared.domain import Goal
+from logos_shared.domains import GoalWords as GoalTemplate
+from logos_shared.domains import RoleWords as Role
 from logos_shared.facts import Fact
 from logos_shared.messages.hermes import (
     Clarification,
@@ -41,7 +43,6 @@ from logos_shared.messages.hermes import (
 
 from logos_hermes import lexicon
 from logos_hermes.model import LanguageModel, Searcher
-from logos_hermes.templates import TEMPLATES, GoalTemplate, Role
 from logos_hermes.world import EntityInfo, World
 
 ParseResult = ParsedGoal | Clarification | NotFoundInWorld | Declined
@@ -55,7 +56,6 @@ EMBED_MARGIN = 0.08
 
 PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards",
                              "toward", "over", "above", "at"})
-_ALL_CUES = frozenset(itertools.chain.from_iterable(t.cues + t.strong_cues for t in TEMPLATES))
 _POLITE = frozenset({"can", "could", "would", "will", "please", "kindly"})
 
 
@@ -151,14 +151,17 @@ class Parser:
         self.model = model
         self.searcher = searcher
         self.confirm_below = confirm_below
+        self.templates = world.words.goals
+        self._all_cues = frozenset(itertools.chain.from_iterable(t.cues + t.strong_cues for t in self.templates))
+        self._strong_cues = frozenset(itertools.chain.from_iterable(t.strong_cues for t in self.templates))
         self._descriptions: list[tuple[int, str]] = [
-            (i, d) for i, t in enumerate(TEMPLATES) for d in t.descriptions]
+            (i, d) for i, t in enumerate(self.templates) for d in t.descriptions]
         self._desc_matrix = model.embed([d for _, d in self._descriptions])
         self._type_cache: dict[str, list] = {}
 
     # entry point -------------------------------------------------------------------------------
     def parse(self, utterance: str) -> ParseResult:
-        text = lexicon.normalise(utterance)
+        text = lexicon.normalise(utterance, self.world.words.phrases)
         toks = lexicon.tokens(text)
         words = [t for t in toks if t not in (",", ";", "?")]
         if not words:
@@ -226,12 +229,10 @@ class Parser:
         """An object and a placing verb but no destination: ``put the red block`` (and …)."""
         if not clause.mentions or any(m.prep for m in clause.mentions):
             return False
-        strong = set(itertools.chain.from_iterable(t.strong_cues for t in TEMPLATES))
-        return not (set(clause.cues) & strong)
+        return not (set(clause.cues) & self._strong_cues)
 
     def _self_sufficient(self, clause: Clause) -> bool:
-        strong = set(itertools.chain.from_iterable(t.strong_cues for t in TEMPLATES))
-        return bool(set(clause.cues) & strong) and not clause.mentions[0].prep
+        return bool(set(clause.cues) & self._strong_cues) and not clause.mentions[0].prep
 
     # chunking ----------------------------------------------------------------------------------
     def _types(self, word: str) -> list:
@@ -249,7 +250,7 @@ class Parser:
 
     def _is_cue(self, toks: list[str], i: int) -> bool:
         t = toks[i]
-        if t not in _ALL_CUES:
+        if t not in self._all_cues:
             return False
         if self._types(t) or self.world.name_entities(t):
             return not self._noun_context(toks, i)
@@ -274,7 +275,7 @@ class Parser:
         i, n = 0, len(toks)
         while i < n:
             t = toks[i]
-            if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and toks[i + 1] in _ALL_CUES):
+            if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and toks[i + 1] in self._all_cues):
                 prep = t
                 i += 1
                 continue
@@ -330,7 +331,7 @@ class Parser:
                 m.colours.append((t, canon, syn))
             elif t in lexicon.POSITION_WORDS and (has or j + 1 < n):
                 m.positions.append((t, lexicon.POSITION_WORDS[t]))
-            elif self._types(t) and not (t in _ALL_CUES and not has and not det and j > 0):
+            elif self._types(t) and not (t in self._all_cues and not has and not det and j > 0):
                 m.types.append((t, self._types(t)))
                 if lexicon.singular(t) != t and not self.world.type_senses(t) == []:
                     m.plural = m.plural or t not in self.world.entities
@@ -349,7 +350,7 @@ class Parser:
                 pass
             elif t in lexicon.PREPOSITIONS or t in lexicon.CONJUNCTIONS or t in ("?", ",", ";"):
                 break
-            elif t in _ALL_CUES and self._is_cue(toks, j):
+            elif t in self._all_cues and self._is_cue(toks, j):
                 break
             elif t in lexicon.FILLER:
                 if has:
@@ -466,7 +467,7 @@ class Parser:
         """Best cosine of the clause to each template's descriptions."""
         vec = self.model.embed([text])[0]
         scores = self._desc_matrix @ vec
-        best = np.full(len(TEMPLATES), -1.0)
+        best = np.full(len(self.templates), -1.0)
         for (ti, _), s in zip(self._descriptions, scores):
             best[ti] = max(best[ti], float(s))
         return best
@@ -630,7 +631,7 @@ class Parser:
                     words=g.mention.text, candidates=blocks))
         sims = self._similarities(clause.text)
         implied = antecedents if all(m.prep for m in clause.mentions) else []
-        readings = [self._read(t, clause, grounded, float(sims[i]), implied) for i, t in enumerate(TEMPLATES)]
+        readings = [self._read(t, clause, grounded, float(sims[i]), implied) for i, t in enumerate(self.templates)]
         readings.sort(key=lambda r: r.rank, reverse=True)
         return readings[0], readings
 

@@ -82,4 +82,4 @@ class HermesService:
             entity = world.entities.get(name)
             return entity.phrase if entity is not None else name.replace("_", " ")
 
-        return explain(plan, answer, namer)
+        return explain(plan, answer, namer, world.words.predicates)

@@ -11,6 +11,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from logos_shared.domain import DomainModel
+from logos_shared.domains import Words, domain_words
 from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
 
@@ -52,7 +53,7 @@ class ConceptInfo:
 
 @dataclass(frozen=True)
 class TypeSense:
-    """One reading of a type word: the Concept it names and how (its name, its synonym, hermes's lexicon)."""
+    """One reading of a type word: the Concept it names and how (its name, its synonym, the domain's type words)."""
 
     concept: str
     how: str
@@ -66,6 +67,8 @@ class World:
     concepts: dict[str, ConceptInfo]
     model: DomainModel | None = None
     revision: str = ""
+    words: Words = field(default_factory=Words)
+    """The domain's words: type words, expressions, predicate phrasings, goal templates."""
     _children: dict[str, set[str]] = field(default_factory=dict, repr=False)
     _type_words: dict[str, list[TypeSense]] = field(default_factory=dict, repr=False)
     _name_words: dict[str, list[str]] = field(default_factory=dict, repr=False)
@@ -87,9 +90,9 @@ class World:
             add(c.name, TypeSense(c.name, "type", 1.0, f"{c.name.lower()} is the Concept {c.name}"))
             for syn in c.synonyms:
                 add(syn, TypeSense(c.name, "synonym", 0.95, f"{syn} is a synonym of {c.name}"))
-        for word, types in lexicon.TYPE_OF.items():
-            for t in types:
-                if t in self.concepts:
+        for t, type_words in self.words.types.items():
+            if t in self.concepts:
+                for word in type_words:
                     add(word, TypeSense(t, "synonym", 0.85, f"{word} means {t}"))
         self._type_words = dict(words)
         names: dict[str, list[str]] = defaultdict(list)
@@ -101,9 +104,9 @@ class World:
     # construction ------------------------------------------------------------------------------
     @classmethod
     def from_records(cls, nodes: Iterable[NodeRecord], rels: Iterable[RelRecord],
-                     model: DomainModel | None = None, revision: str = "") -> World:
+                     model: DomainModel | None = None, revision: str = "", words: Words | None = None) -> World:
         """Entities and Concepts from HCG records (IS_A gives types and the tree); the model adds
-        types the records lack and the schemas and facts."""
+        types the records lack and the schemas and facts; ``words`` default to every domain's words."""
         nodes = list(nodes)
         by_uuid = {n.uuid: n for n in nodes}
         parent_of: dict[str, str] = {}
@@ -146,7 +149,8 @@ class World:
                 x=float(x) if isinstance(x, (int, float)) else None,
                 words=tuple(w for w in name.lower().replace("-", "_").split("_") if w),
             )
-        return cls(entities=entities, concepts=concepts, model=model, revision=revision)
+        return cls(entities=entities, concepts=concepts, model=model, revision=revision,
+                   words=words if words is not None else domain_words())
 
     # types -------------------------------------------------------------------------------------
     def descendants(self, concept: str) -> set[str]:
@@ -169,7 +173,7 @@ class World:
         return False
 
     def type_senses(self, word: str) -> list[TypeSense]:
-        """The Concepts a word names (by name, synonym or lexicon), best first; plurals too."""
+        """The Concepts a word names (by name, synonym or the domain's type words), best first; plurals too."""
         senses = self._type_words.get(word) or self._type_words.get(lexicon.singular(word)) or []
         return sorted(senses, key=lambda s: -s.score)
 

@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 
 from logos_hermes.evaluation import check, load_requests
-from logos_hermes.templates import TEMPLATES
 from logos_shared.facts import Fact
 from logos_shared.messages.hermes import Clarification, Declined, NotFoundInWorld, ParsedGoal
 
@@ -65,10 +64,11 @@ def test_alternatives_are_reported(parser):
     assert any(a.rejected_because for a in result.alternatives[1:])
 
 
-def test_templates_are_data_for_every_domain_predicate(domain_model):
+def test_templates_are_data_for_every_domain_predicate(domain_model, world):
     predicates = {p.name for p in domain_model.predicates}
-    assert {t.predicate for t in TEMPLATES} <= predicates | {"on"}
-    for t in TEMPLATES:
+    assert world.words.goals
+    assert {t.predicate for t in world.words.goals} <= predicates | {"on"}
+    for t in world.words.goals:
         assert t.descriptions and set(t.args) <= {r.name for r in t.roles}
 
 
