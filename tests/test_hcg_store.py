@@ -6,11 +6,14 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
+import time
 import uuid as uuid_mod
 
 import neo4j
 import pytest
+from conftest import ServiceProcess
 
+from logos_shared.bus import Bus
 from logos_shared.errors import BadRequest, NotFound, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
@@ -29,7 +32,20 @@ def node_count(config) -> int:
 
 
 @pytest.fixture(scope="module")
-def loaded(config, hcg_services):
+def talos_proc(config, router):
+    """talos, which `logos ontology load` asks to check a domain against its skills."""
+    proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos-hcg-store.log")
+    with Bus(config.bus) as probe:
+        deadline = time.monotonic() + 90
+        while not probe.alive("talos"):
+            assert proc.proc.poll() is None and time.monotonic() < deadline, proc.log.read_text()
+            time.sleep(0.05)
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def loaded(config, hcg_services, talos_proc):
     """The pick-and-place domain loaded through `logos ontology load`, as a user would."""
     result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
                             capture_output=True, text=True, timeout=120)

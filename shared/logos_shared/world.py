@@ -152,6 +152,8 @@ class PhysicsSpec(SceneStruct):
 class SceneSpec(SceneStruct):
     """Everything needed to build the simulated world."""
 
+    #: the domain whose skills and sensors run this world (``logos_talos.skills.<domain>``).
+    domain: Name = "pick_and_place"
     table: TableSpec = TableSpec()
     blocks: tuple[BlockSpec, ...] = ()
     bins: tuple[BinSpec, ...] = ()

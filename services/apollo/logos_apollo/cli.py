@@ -77,28 +77,30 @@ def cmd_schema(args, out: Output) -> int:
 
 
 def cmd_ontology_load(args, out: Output) -> int:
+    from logos_apollo.domains import DomainMismatch, DomainRejected, load_checked
     from logos_shared.bus import Bus
-    from logos_shared.messages import hcg_store as hcg
     from logos_shared.domains import DomainError
-    from logos_shared.ontology import load_domain
 
-    path = Path(args.domain)
     try:
-        change = load_domain(path if path.suffix == ".ttl" or path.is_dir() else args.domain)
+        with Bus(load_config().bus) as bus:
+            loaded = load_checked(bus, args.domain)
     except DomainError as exc:
         out.error(f"domain {args.domain}: {exc}")
-        return EXIT_USAGE if not path.exists() else EXIT_FAILED
-    config = load_config()
-    with Bus(config.bus) as bus:
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"ontology load {path.name}"), timeout=60)
-    if isinstance(reply, hcg.Rejected):
-        out.data({"rejected": reply.violations})
-        out.error(f"the HCG rejected {path.name}: {len(reply.violations)} violation(s)")
-        for v in reply.violations:
+        return EXIT_USAGE if not Path(args.domain).exists() and exc.item == args.domain else EXIT_FAILED
+    except DomainMismatch as exc:
+        out.data({"mismatches": exc.problems})
+        out.error(exc.message)
+        return EXIT_FAILED
+    except DomainRejected as exc:
+        out.data({"rejected": exc.violations})
+        out.error(exc.message)
+        for v in exc.violations:
             out.say(f"  {v.focus_node} {v.path or ''}: {v.message}")
         return EXIT_FAILED
-    out.data(reply)
-    out.say(f"loaded {path.name}: {reply.nodes_written} nodes, {reply.rels_written} relationships "
+    reply, checked = loaded.reply, loaded.checked
+    out.data({"committed": reply, "skills": checked.skills, "sensors": checked.sensors})
+    out.say(f"checked {loaded.name} against talos: {len(checked.skills)} skills, {len(checked.sensors)} sensors")
+    out.say(f"loaded {loaded.name}: {reply.nodes_written} nodes, {reply.rels_written} relationships "
             f"(commit {reply.change_id})")
     return EXIT_OK
 

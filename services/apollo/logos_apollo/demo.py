@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from logos_apollo.client import GoalFollower, parse_goal
+from logos_apollo.domains import load_checked
 from logos_apollo.output import Output
 from logos_apollo.supervisor import Supervisor, stop_pid
 from logos_shared.bus import Bus
@@ -15,7 +16,6 @@ from logos_shared.errors import LogosError
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import sophia, talos
-from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.topology import service
 
 OBSTACLE_UUID = "6f1d2c3b-4a5e-4f60-8b7c-9d0e1f2a3b4c"
@@ -30,6 +30,7 @@ class Scenario:
     formal: str
     expect_achieved: bool = True
     step_delay_s: float = 0.0
+    domain: str = "pick_and_place"
 
 
 SCENARIOS = {
@@ -68,12 +69,10 @@ class Demo:
         self.supervisor.up(lambda c: self.out.say(f"  started {c.name}"))
 
     def prepare(self, bus: Bus, scenario: Scenario) -> None:
-        change = load_domain(default_domain_path())
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="demo: ontology load"), timeout=60)
-        if isinstance(reply, hcg.Rejected):
-            raise LogosError(f"the domain was rejected: {reply.violations[0].message}")
-        self.out.say(f"ontology and pick-and-place scene loaded ({reply.nodes_written} nodes)")
-        self._set_obstacle(bus, scenario.name == "obstacle", change)
+        loaded = load_checked(bus, scenario.domain, reason="demo: ontology load")
+        self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
+                     f"checked against talos's {len(loaded.checked.skills)} skills")
+        self._set_obstacle(bus, scenario.name == "obstacle", loaded.change)
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 

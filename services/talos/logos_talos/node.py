@@ -27,6 +27,7 @@ from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
 from logos_shared.world import SceneSpec, default_scene
 from logos_talos.scene_from_graph import graph_scene
+from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World
 
 if TYPE_CHECKING:
@@ -61,6 +62,7 @@ class TalosNode(Node):
         self.serve(msg.RESET, self._reset)
         self.serve(msg.LOAD_SCENE, self._load_scene)
         self.serve(msg.PUSH, self._push)
+        self.serve(msg.CHECK_DOMAIN, self._check_domain)
 
     def on_cleanup(self) -> None:
         lock = getattr(self, "_lock", None)
@@ -185,6 +187,15 @@ class TalosNode(Node):
                               service=hmsg.SERVICE) from exc
         built = graph_scene(graph.nodes, graph.rels)
         return built.scene, built.ignored
+
+    def _check_domain(self, req: msg.CheckDomain) -> msg.DomainChecked:
+        try:
+            skills = skills_for(req.domain)
+        except NoSkills as exc:
+            return msg.DomainChecked(domain=req.domain, problems=(str(exc),))
+        problems = check_domain(req.model, skills, req.source or f"the domain {req.domain}")
+        return msg.DomainChecked(domain=req.domain, problems=tuple(problems), skills=tuple(sorted(skills.skills)),
+                                 sensors=tuple(sorted(skills.sensors)))
 
     def _push(self, req: msg.Push) -> msg.Observation:
         if (req.force is None) == (req.displacement is None):

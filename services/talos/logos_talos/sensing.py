@@ -1,11 +1,13 @@
 """Named access to a compiled scene and the facts derived from its geometry.
 
 ``Layout`` resolves every name of a scene to MuJoCo ids once per model; ``observe`` turns an
-``mjData`` into an ``ObservedState`` whose facts come from positions and contacts only.
+``mjData`` into an ``ObservedState`` whose facts come from positions and contacts only: each predicate's
+sensor, registered with the scene domain's skills (`logos_talos.skills`), reads a `Percept`.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import mujoco
@@ -13,7 +15,6 @@ import numpy as np
 
 from logos_shared.facts import Fact
 from logos_shared.world import (
-    ELSEWHERE,
     HOME,
     BinSpec,
     BlockSpec,
@@ -22,6 +23,7 @@ from logos_shared.world import (
     SceneSpec,
 )
 from logos_talos.model import FLOOR_GEOM, GripperNames, bin_floor_geom, block_geom, table_geom
+from logos_talos.skills import SkillSet, skills_for
 
 #: arm_at tolerance: distance of the tool point from a place's approach pose, metres.
 ARM_AT_TOLERANCE = 0.02
@@ -56,9 +58,10 @@ class BinInfo:
 class Layout:
     """Ids of every named element of a compiled scene, resolved by name once."""
 
-    def __init__(self, model: mujoco.MjModel, scene: SceneSpec):
+    def __init__(self, model: mujoco.MjModel, scene: SceneSpec, skills: SkillSet | None = None):
         self.model = model
         self.scene = scene
+        self.skills = skills if skills is not None else skills_for(scene.domain)
         self.dt = float(model.opt.timestep)
         self.names = n = GripperNames.of(scene.gripper.name)
         g = scene.gripper
@@ -217,58 +220,33 @@ def held_blocks(layout: Layout, contacts: Contacts) -> list[str]:
     return out
 
 
+class Percept:
+    """What the sensors of a skill set read: one instant of the physics, with what several of them need
+    (the contacts, the blocks held, what supports each block) computed once."""
+
+    def __init__(self, layout: Layout, data: mujoco.MjData, contacts: Contacts) -> None:
+        self.layout = layout
+        self.data = data
+        self.contacts = contacts
+        self.gripper = layout.scene.gripper.name
+
+    @functools.cached_property
+    def held(self) -> list[str]:
+        return held_blocks(self.layout, self.contacts)
+
+    @functools.cached_property
+    def supports(self) -> dict[str, set[int]]:
+        """Block name -> the geoms it rests on."""
+        return {name: self.contacts.supports(info.geom) for name, info in self.layout.blocks.items()}
+
+
 def derive_facts(layout: Layout, data: mujoco.MjData, contacts: Contacts) -> tuple[Fact, ...]:
-    gname = layout.scene.gripper.name
-    held = held_blocks(layout, contacts)
-    facts: list[Fact] = []
-    for name in held:
-        facts.append(Fact("holding", (gname, name)))
-    if not held:
-        facts.append(Fact("gripper_empty", (gname,)))
-
-    # Blocks in bins: resting on the bin floor, or on a block already found to be in that bin.
-    in_bin: dict[str, str] = {}
-    supports = {name: contacts.supports(info.geom) for name, info in layout.blocks.items()}
-    changed = True
-    while changed:
-        changed = False
-        for name, info in layout.blocks.items():
-            if name in in_bin or name in held:
-                continue
-            pos = layout.block_pos(data, name)
-            for bin_name, binfo in layout.bins.items():
-                if not layout.inside_bin(pos, bin_name):
-                    continue
-                below = supports[name]
-                stacked = any(layout.blocks[o].geom in below for o, b in in_bin.items() if b == bin_name)
-                if binfo.floor_geom in below or stacked:
-                    in_bin[name] = bin_name
-                    changed = True
-                    break
-    for name, info in layout.blocks.items():
-        if name in held:
-            continue
-        if name in in_bin:
-            facts.append(Fact("in", (name, in_bin[name])))
-        elif layout.table_geom in supports[name] and abs(layout.block_bottom(data, name) - layout.table_top) < RESTING_TOLERANCE:
-            facts.append(Fact("on", (name, layout.scene.table.name)))
-
-    facts.append(Fact("arm_at", (gname, arm_place(layout, data, held))))
+    """The facts every sensor of the scene's skill set derives, sorted."""
+    percept = Percept(layout, data, contacts)
+    facts: set[Fact] = set()
+    for sensor in layout.skills.sensors.values():
+        facts.update(sensor.derive(percept))
     return tuple(sorted(facts))
-
-
-def arm_place(layout: Layout, data: mujoco.MjData, held: list[str]) -> str:
-    """Where the tool point is: a bin's or home's approach pose first, then the nearest block."""
-    tool = layout.tool(data)
-    for name in (*layout.bins, HOME):
-        if np.linalg.norm(tool - layout.place_position(name, data)) < ARM_AT_TOLERANCE:
-            return name
-    best, best_d = ELSEWHERE, ARM_AT_TOLERANCE
-    for name in layout.blocks:
-        d = float(np.linalg.norm(tool - layout.block_pos(data, name)))
-        if d < best_d:
-            best, best_d = name, d
-    return best
 
 
 def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:

@@ -161,9 +161,10 @@ def test_a_jammed_arm_times_out():
     def jam(data):  # an external force the servos cannot beat within their integral bound
         data.xfrc_applied[carriage, 0] = -60.0
 
-    outcome = world.execute(Step("MoveToHome", ("gripper",)), tick=jam)
+    move = Step("MoveToPreGrasp", ("gripper", "red_block", "blue_block"))
+    outcome = world.execute(move, tick=jam)
     assert isinstance(outcome.failure, StepTimeout), outcome.failure
     assert outcome.failure.after_s >= 8.0
     world.data.xfrc_applied[carriage] = 0.0
-    home = world.execute(Step("MoveToHome", ("gripper",)))
-    assert home.success and Fact("arm_at", ("gripper", "home")) in home.observed.facts
+    again = world.execute(move)
+    assert again.success and Fact("arm_at", ("gripper", "blue_block")) in again.observed.facts

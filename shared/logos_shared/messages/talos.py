@@ -14,6 +14,7 @@ from typing import Annotated, Literal
 
 import msgspec
 
+from logos_shared.domain import DomainModel
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
 from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
 
@@ -93,6 +94,28 @@ class Push(Message, tag="push"):
     settle_s: Seconds = 1.0
 
 
+# domains ---------------------------------------------------------------------------------------
+class CheckDomain(Message, tag="check_domain"):
+    """Compare a domain model with talos's skills for it, before the domain is loaded anywhere.
+
+    ``domain`` names the skill module (``logos_talos.skills.<domain>``); ``source`` names where the
+    model was read from (the domain folder), for the messages.
+    """
+
+    domain: str
+    model: DomainModel
+    source: str = ""
+
+
+class DomainChecked(Message, tag="domain_checked"):
+    """``problems``: one line per mismatch, naming both sides (empty: consistent)."""
+
+    domain: str
+    problems: tuple[str, ...] = ()
+    skills: tuple[str, ...] = ()
+    sensors: tuple[str, ...] = ()
+
+
 # events ----------------------------------------------------------------------------------------
 class WorldSample(Message, tag="world_sample"):
     """A state of the world: after an executed step or a push, or at the end of an imagined rollout."""
@@ -113,11 +136,12 @@ OBSERVE = Endpoint(SERVICE, "observe", Observe, Observation)
 RESET = Endpoint(SERVICE, "reset", Reset, Observation)
 LOAD_SCENE = Endpoint(SERVICE, "load_scene", LoadScene, Observation)
 PUSH = Endpoint(SERVICE, "push", Push, Observation)
+CHECK_DOMAIN = Endpoint(SERVICE, "check_domain", CheckDomain, DomainChecked)
 
 WORLD_STATES = Topic("world/states", WorldSample)
 
-Request = Execute | Simulate | Observe | Reset | LoadScene | Push
-Reply = Executed | Simulated | Observation
+Request = Execute | Simulate | Observe | Reset | LoadScene | Push | CheckDomain
+Reply = Executed | Simulated | Observation | DomainChecked
 
-ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH)
+ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH, CHECK_DOMAIN)
 TOPICS = (WORLD_STATES,)

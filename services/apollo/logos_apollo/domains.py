@@ -1,0 +1,77 @@
+"""Loading a domain into the HCG, checked first against talos's skills.
+
+`load_checked` reads a domain folder (with its imports), asks talos whether every schema has a skill,
+every skill a schema and every predicate a sensor, and commits the domain only when all agree and the
+validator accepts it: a mismatch or a rejection loads nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from logos_hcg_store.model import build_domain_model
+from logos_shared.bus import Bus
+from logos_shared.domains import DomainError, DomainFolder, resolve
+from logos_shared.errors import BadRequest, LogosError
+from logos_shared.graph import GraphChange
+from logos_shared.messages import hcg_store as hcg
+from logos_shared.messages import talos
+from logos_shared.ontology import load_domain
+
+
+class DomainMismatch(BadRequest):
+    """The domain's schemas or predicates and talos's skills or sensors disagree."""
+
+    def __init__(self, domain: str, problems: tuple[str, ...]) -> None:
+        lines = "\n  ".join(problems)
+        super().__init__(f"the domain {domain} does not match its skills; nothing loaded:\n  {lines}",
+                         domain=domain, problems="; ".join(problems))
+        self.problems = problems
+
+
+class DomainRejected(LogosError):
+    """The validator rejected the domain's records; nothing was loaded."""
+
+    def __init__(self, domain: str, violations: tuple) -> None:
+        super().__init__(f"the HCG rejected the domain {domain}: {len(violations)} violation(s); nothing loaded")
+        self.violations = violations
+
+
+@dataclass(frozen=True)
+class Loaded:
+    name: str
+    change: GraphChange
+    reply: hcg.Committed
+    checked: talos.DomainChecked
+
+
+def read(domain: str | Path) -> tuple[str, DomainFolder | None, GraphChange]:
+    """(name, folder, change) of a domain name, a domain folder or a single Turtle file."""
+    path = Path(domain)
+    if path.suffix == ".ttl":
+        if not path.is_file():
+            raise DomainError("no such Turtle file", file=path)
+        return path.stem, None, load_domain(path)
+    folder = resolve(path if path.is_dir() else str(domain))
+    return folder.name, folder, load_domain(folder.path)
+
+
+def check(bus: Bus, name: str, folder: DomainFolder | None, change: GraphChange) -> talos.DomainChecked:
+    """Talos's verdict on the domain's schemas and predicates; raises `DomainMismatch` on any problem."""
+    model = build_domain_model(list(change.upsert_nodes), list(change.upsert_rels), name)
+    source = str(folder.path) if folder is not None else name
+    checked = bus.call(talos.CHECK_DOMAIN, talos.CheckDomain(domain=name, model=model, source=source), timeout=30)
+    if checked.problems:
+        raise DomainMismatch(name, checked.problems)
+    return checked
+
+
+def load_checked(bus: Bus, domain: str | Path, reason: str = "") -> Loaded:
+    """Check the domain against talos's skills, then commit it; raises when nothing was loaded."""
+    name, folder, change = read(domain)
+    checked = check(bus, name, folder, change)
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=reason or f"ontology load {name}"), timeout=60)
+    if isinstance(reply, hcg.Rejected):
+        raise DomainRejected(name, reply.violations)
+    return Loaded(name, change, reply, checked)
