@@ -20,8 +20,8 @@ from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import talos
 from logos_shared.messages.base import Endpoint, Message
 from logos_shared.ontology import default_domain_path, load_domain
-from logos_shared.world import BlockSpec, Collision, InvalidStep, Pose, Step, UnknownEntity, default_scene
-from logos_talos.scenarios import pick_and_place, wall_scene
+from logos_shared.world import BlockSpec, Collision, InvalidStep, Pose, Step, UnknownEntity
+from logos_talos.scenarios import default_scene, pick_and_place, wall_scene
 
 CALL = 60.0  # seconds: a rollout of the whole plan is a few seconds of CPU on a busy machine
 

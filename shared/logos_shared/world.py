@@ -193,25 +193,6 @@ class SceneSpec(SceneStruct):
         return types
 
 
-def default_scene(*, obstacles: tuple[ObstacleSpec, ...] = ()) -> SceneSpec:
-    """The pick-and-place scene: three 4 cm, 50 g blocks and a bin on a 0.8 m table."""
-    top = TableSpec().top_z
-    z = top + 0.02
-
-    def block(name: str, x: float, y: float, rgba: Rgba) -> BlockSpec:
-        return BlockSpec(name=name, pose=Pose((x, y, z)), rgba=rgba)
-
-    return SceneSpec(
-        blocks=(
-            block("red_block", -0.15, 0.05, (0.85, 0.1, 0.1, 1.0)),
-            block("blue_block", -0.15, -0.10, (0.1, 0.2, 0.85, 1.0)),
-            block("green_block", -0.05, 0.20, (0.1, 0.7, 0.2, 1.0)),
-        ),
-        bins=(BinSpec(name="target_bin", pose=Pose((0.18, 0.05, top))),),
-        obstacles=obstacles,
-    )
-
-
 # --------------------------------------------------------------------------------------------- steps
 
 

@@ -99,7 +99,8 @@ def test_a_missing_destination_asks_where(parser):
     result = parser.parse("move the red block")
     assert isinstance(result, Clarification)
     assert result.question.startswith("Where should I put the red block?")
-    assert set(result.candidates) == {"target_bin", "table"}
+    # the bin, the table, or on top of another block (the domain stacks blocks)
+    assert set(result.candidates) == {"target_bin", "table", "blue_block", "green_block"}
 
 
 @pytest.mark.parametrize(("text", "words"), [
@@ -126,7 +127,7 @@ def test_not_found_says_what_there_is(parser):
     ("tell me a joke", "off_topic"),
     ("what's the weather", "off_topic"),
     ("where is the red block?", "question"),
-    ("put the red block on the blue block", "unsupported"),
+    ("put the camera on the blue block", "unsupported"),
     ("put the red block in the bin and on the table", "conflict"),
 ])
 def test_declined_with_a_reason(parser, text, reason):
@@ -134,9 +135,10 @@ def test_declined_with_a_reason(parser, text, reason):
     assert isinstance(result, Declined) and result.reason == reason, result
 
 
-def test_stacking_is_unsupported_in_this_domain(parser):
-    result = parser.parse("stack the blue block on top of the green block")
-    assert isinstance(result, Declined) and "on(Block, Block)" in result.message
+def test_stacking_is_a_goal_of_this_domain(parser):
+    result = goal(parser, "stack the blue block on top of the green block")
+    assert result.goal.facts == (F("on(blue_block, green_block)"),)
+    assert result.templates == ("stack_on_block",)
 
 
 def test_several_goals_make_a_conjunction(parser):

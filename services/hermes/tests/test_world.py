@@ -26,7 +26,8 @@ def test_type_words_come_from_concepts_and_the_lexicon(world):
 def test_the_domain_says_which_relations_it_supports(world):
     assert world.supports("in", ("Block", "Bin"))
     assert world.supports("on", ("Block", "Table"))
-    assert not world.supports("on", ("Block", "Block"))
+    assert world.supports("on", ("Block", "Block"))  # stacking
+    assert not world.supports("on", ("Bin", "Block"))
     assert not world.supports("in", ("Camera", "Bin"))
     assert world.achievable(Fact("in", ("red_block", "target_bin")))
     assert world.achievable(Fact("on", ("red_block", "table")))  # holds now

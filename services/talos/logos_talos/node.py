@@ -25,7 +25,8 @@ from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
-from logos_shared.world import SceneSpec, default_scene
+from logos_shared.world import SceneSpec
+from logos_talos.scenarios import default_scene
 from logos_talos.scene_from_graph import graph_scene
 from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World

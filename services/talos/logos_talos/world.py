@@ -14,9 +14,10 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome, default_scene, validated
+from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome, validated
 from logos_talos.controllers import Tick, run_step
 from logos_talos.model import build_model
+from logos_talos.scenarios import default_scene
 from logos_talos.sensing import Layout, observe
 
 if TYPE_CHECKING:

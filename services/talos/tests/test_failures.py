@@ -16,9 +16,8 @@ from logos_shared.world import (
     Step,
     UnknownEntity,
     Unreachable,
-    default_scene,
 )
-from logos_talos.scenarios import pick_and_place, wall_scene, with_block
+from logos_talos.scenarios import default_scene, pick_and_place, wall_scene, with_block
 from logos_talos.world import World
 
 
@@ -30,8 +29,10 @@ def test_a_wall_makes_the_direct_transfer_collide_but_not_the_waypoint():
     failure = direct.outcomes[2].failure
     assert isinstance(failure, Collision) and failure.with_body == "wall"
     assert failure.at_time > direct.outcomes[1].observed.time
-    # The contact is on the wall's near face (x from 0.0 to 0.04).
-    assert -0.01 < failure.position[0] < 0.05
+    # The contact is on the pillar's surface.
+    wall = world.scene.obstacles[0]
+    for axis in range(3):
+        assert abs(failure.position[axis] - wall.pose.position[axis]) <= wall.size[axis] / 2 + 0.01
     via = world.simulate(pick_and_place(via_waypoint=True))
     assert via.success, [o.failure for o in via.outcomes]
     assert Fact("in", ("red_block", "target_bin")) in via.outcomes[-1].observed.facts

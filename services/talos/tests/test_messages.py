@@ -6,6 +6,7 @@ import msgspec
 import pytest
 
 from logos_shared.facts import Fact
+from logos_talos.scenarios import default_scene
 from logos_shared.world import (
     BlockSpec,
     Collision,
@@ -15,7 +16,6 @@ from logos_shared.world import (
     RolloutResult,
     Step,
     StepOutcome,
-    default_scene,
     encode,
     failure_decoder,
     outcome_decoder,
@@ -50,8 +50,9 @@ def test_non_positive_mass_or_size_is_rejected():
 
 def test_duplicate_and_reserved_names_are_rejected():
     scene = default_scene()
+    red = next(b for b in scene.blocks if b.name == "red_block")
     with pytest.raises(ValueError, match="red_block"):
-        msgspec.structs.replace(scene, blocks=scene.blocks + (scene.blocks[0],))
+        msgspec.structs.replace(scene, blocks=scene.blocks + (red,))
     with pytest.raises(ValueError, match="elsewhere"):
         msgspec.structs.replace(scene, blocks=(BlockSpec(name="elsewhere", pose=Pose((0, 0, 0.42))),))
     # The same check runs when a scene arrives from the bus.

@@ -22,6 +22,9 @@ def test_initial_scene_facts():
         "on(red_block, table)",
         "on(blue_block, table)",
         "on(green_block, table)",
+        "clear(red_block)",
+        "clear(blue_block)",
+        "clear(green_block)",
     }
     assert observed.gripper_opening > 0.07
     assert ("red_block", "table") in observed.contacts

@@ -11,7 +11,8 @@ from pathlib import Path
 import msgspec
 import pytest
 
-from logos_shared.world import CameraSpec, default_scene
+from logos_shared.world import CameraSpec
+from logos_talos.scenarios import default_scene
 from logos_talos.recording import Recorder
 from logos_talos.scenarios import pick_and_place, wall_scene
 from logos_talos.world import World

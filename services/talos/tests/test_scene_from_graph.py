@@ -7,7 +7,7 @@ import pytest
 
 from logos_shared.errors import BadRequest
 from logos_shared.graph import NodeRecord, RelRecord
-from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.ontology import default_domain_path, load_domain, state_fact
 from logos_talos.scenarios import pick_and_place
 from logos_talos.scene_from_graph import InvalidEntity, graph_scene, scene_from_records
 from logos_talos.world import World
@@ -65,8 +65,8 @@ def test_domain_records_give_the_pick_and_place_scene(domain):
 def test_scripted_pick_and_place_succeeds_in_the_world_of_the_graph(domain):
     world = World(scene_from_records(*domain))
     start = {str(f) for f in world.observe().facts}
-    assert start == {"arm_at(gripper, home)", "gripper_empty(gripper)", "on(red_block, table)",
-                     "on(blue_block, table)", "on(green_block, table)"}
+    initial = {str(state_fact(n)) for n in domain[0] if "State" in n.labels and "StateTemplate" not in n.labels}
+    assert start == initial  # the world of the graph starts in the graph's initial state
     for step in pick_and_place():
         outcome = world.execute(step)
         assert outcome.success, (step, outcome.failure)

@@ -22,8 +22,17 @@ SKILLS = SkillSet("pick_and_place", kinds={"Place": ("Block", "Bin", "Pose")})
 PREGRASP_CLEARANCE = 0.03
 FINGER_CLOSE_TIME, FINGER_OPEN_TIME = 0.6, 0.5
 RELEASE_SETTLE_TIME = 1.5
-#: Release lowers the block until its bottom is this far below the rim (or just above the floor).
-RELEASE_DEPTH = 0.03
+#: free space kept between blocks set side by side (along x) in a bin or on the table.
+SLOT_MARGIN = 0.005
+#: free space kept beside a block along y, where the fingers open: a pad opens to ``finger_open`` from
+#: the block's centre and its finger bar is about 1.6 cm wide.
+FINGER_ROOM = 0.02
+#: a carried block's bottom passes this far above the highest block or rim.
+PASS_CLEARANCE = 0.03
+#: a block is let go this far above its support (it settles the rest).
+SET_DOWN_GAP = 0.002
+#: spacing of the candidate spots for PutDown.
+SPOT_PITCH = 0.02
 
 
 # --------------------------------------------------------------------------------------------- skills
@@ -60,6 +69,9 @@ def move_to_pregrasp(run: Runner, step: Step) -> None:
     _require_reach(lay, block, pre, grasp)
     d.ctrl[lay.finger_ctrl] = run.g.finger_open
     run.guard(Guard())
+    tool = lay.tool(d)
+    if tool[2] < pre_z:  # rise first: from beside a block or a tower, a slanted path would sweep it
+        run.move(np.array([tool[0], tool[1], pre_z]))
     run.move(pre)
     run.fingers(close=False, duration=FINGER_OPEN_TIME)
     # Descending around the block, a graze of the target block is tolerated; arm_at is checked after.
@@ -71,7 +83,7 @@ def move_to_pregrasp(run: Runner, step: Step) -> None:
 
 @SKILLS.skill("Grasp", params=("Gripper", "Block", "Surface"), budget=5.0, senses=("holding", "gripper_empty", "on"))
 def grasp(run: Runner, step: Step) -> None:
-    """Close the fingers on the block between them and lift it off its support."""
+    """Close the fingers on the block between them and lift it off its support (the table, or a block)."""
     lay, d = run.layout, run.data
     _, block, surface = step.args
     info = lay.blocks[block]
@@ -129,6 +141,10 @@ def _move_to_place(run: Runner, step: Step, via_waypoint: bool) -> None:
         run.move(p)
 
 
+SKILLS.skill("Unstack", params=("Gripper", "Block", "Block"), budget=5.0,
+             senses=("holding", "gripper_empty", "on", "clear"))(grasp)
+
+
 @SKILLS.skill("MoveToPlace", params=("Gripper", "Block", "Place", "Bin"), budget=8.0, senses=("arm_at", "holding"))
 def move_to_place(run: Runner, step: Step) -> None:
     """Carry the held block straight to above a bin."""
@@ -153,23 +169,150 @@ def release(run: Runner, step: Step) -> None:
         raise StepFailed(InvalidStep(f"the gripper is not holding {block}"))
     if not lay.inside_bin(lay.block_pos(d, block), bin_name, check_height=False):
         raise StepFailed(InvalidStep(f"{block} is not over {bin_name}"))
-    in_bin = {i.entity for n, i in lay.blocks.items() if n != block and lay.inside_bin(lay.block_pos(d, n), bin_name)}
-    allowed = {_pair(info.entity, binfo.entity)} | {_pair(info.entity, e) for e in in_bin}
-    # Lower the block into the bin, stopping early if it touches the floor or a block already there.
-    bottom = lay.block_bottom(d, block)
-    goal_bottom = max(binfo.spec.rim_z - RELEASE_DEPTH, binfo.spec.floor_top_z + 0.005)
+    in_bin = [n for n in lay.blocks if n != block and lay.inside_bin(lay.block_pos(d, n), bin_name)]
+    entities = {lay.blocks[n].entity for n in in_bin}
+    allowed = {_pair(info.entity, binfo.entity)} | {_pair(info.entity, e) for e in entities}
+    # Over a free slot of the bin (so it lands on no block already there), lower the block, stopping
+    # early if it touches the floor or a block.
     tool = lay.tool(d)
-    low = np.array([tool[0], tool[1], tool[2] - max(bottom - goal_bottom, 0.0)])
-    run.guard(Guard(held=block, allowed=allowed, stop_on={binfo.entity, *in_bin}))
+    offset = lay.block_pos(d, block) - tool
+    slot = bin_slot(lay, d, bin_name, block, in_bin) - offset[:2]
+    bottom = lay.block_bottom(d, block)
+    goal_bottom = binfo.spec.floor_top_z + SET_DOWN_GAP
+    over = np.array([slot[0], slot[1], tool[2]])
+    low = np.array([slot[0], slot[1], tool[2] - max(bottom - goal_bottom, 0.0)])
+    run.guard(Guard(held=block, allowed=allowed))
+    run.move(over, speed=run.g.max_speed / 2)
+    run.guard(Guard(held=block, allowed=allowed, stop_on={binfo.entity, *entities}))
     run.move(low, speed=run.g.max_speed / 2)
     run.guard(Guard(allowed=allowed | {_pair(lay.gripper, info.entity)}))
     run.fingers(close=False, duration=FINGER_OPEN_TIME)
     t_open = float(d.time)
     run.wait(RELEASE_SETTLE_TIME, until=lambda: d.time - t_open > 0.2 and lay.block_speed(d, block) < 0.005)
+    run.move(over, speed=run.g.max_speed / 2)
     run.move(binfo.approach, speed=run.g.max_speed / 2)
     run.wait(0.1)
     if Fact("in", (block, bin_name)) not in observe(lay, d).facts:  # bounced out, or landed on a wall
         raise StepFailed(ObjectDropped(block, float(d.time), vec3(lay.block_pos(d, block))))
+
+
+def bin_slot(lay: Layout, d: mujoco.MjData, bin_name: str, block: str, in_bin: list[str]) -> np.ndarray:
+    """Where in the bin (world x, y) the block goes: the free slot nearest the bin's centre.
+
+    Slots are a grid over the bin's floor: a block width plus a margin apart along x, and along y
+    far enough apart for the fingers to open between neighbours; a slot is free when no block in the
+    bin is that close to it. With every slot taken, the centre (the block lands on top of others).
+    """
+    binfo = lay.bins[bin_name]
+    half = lay.blocks[block].half[:2]
+    room = _room(lay.scene.gripper.finger_open, half)
+    pitch = 2 * half + room
+    inner = np.array(binfo.spec.inner_half_extents) - room / 2
+    counts = np.maximum(1, np.floor(2 * inner / pitch + 1e-9).astype(int))
+    axes = [(np.arange(n) - (n - 1) / 2) * p for n, p in zip(counts, pitch)]
+    slots = sorted(((x, y) for x in axes[0] for y in axes[1]), key=lambda s: (s[0] ** 2 + s[1] ** 2, s))
+    others = [(binfo.rot.T @ (lay.block_pos(d, n) - binfo.centre))[:2] for n in in_bin]
+    for slot in slots:
+        if all(np.any(np.abs(np.array(slot) - o) >= half + lay.blocks[n].half[:2] + room / 2)
+               for n, o in zip(in_bin, others)):
+            return (binfo.centre + binfo.rot @ np.array([slot[0], slot[1], 0.0]))[:2]
+    return binfo.centre[:2].copy()
+
+
+def _room(finger_open: float, half: np.ndarray) -> np.ndarray:
+    """Free space to keep beside a block set down: a margin along x, the opening fingers along y."""
+    return np.array([SLOT_MARGIN, max(SLOT_MARGIN, finger_open + FINGER_ROOM - half[1])])
+
+
+def _safe_height(lay: Layout, d: mujoco.MjData, held: str, run: Runner) -> float:
+    """Tool height at which the held block passes over every other block and bin with room to spare."""
+    info = lay.blocks[held]
+    offset = lay.block_pos(d, held)[2] - lay.tool(d)[2]
+    tops = [lay.block_pos(d, n)[2] + i.half[2] for n, i in lay.blocks.items() if n != held]
+    tops += [b.spec.rim_z for b in lay.bins.values()]
+    lowest_bottom = max(tops, default=lay.table_top) + PASS_CLEARANCE
+    return max(lay.table_top + run.g.carry_height, lowest_bottom + info.half[2] - offset)
+
+
+def _set_down(run: Runner, block: str, xy: np.ndarray, support_top: float, support: int, target: str) -> None:
+    """Carry the held block over ``xy`` at a safe height, lower it onto the support, let go and rise."""
+    lay, d = run.layout, run.data
+    info = lay.blocks[block]
+    tool = lay.tool(d)
+    offset = lay.block_pos(d, block) - tool
+    safe = _safe_height(lay, d, block, run)
+    up = np.array([tool[0], tool[1], max(safe, tool[2])])
+    above = np.array([xy[0] - offset[0], xy[1] - offset[1], up[2]])
+    place = np.array([above[0], above[1], support_top + info.half[2] + SET_DOWN_GAP - offset[2]])
+    _require_reach(lay, target, up, above, place)
+    run.guard(Guard(held=block))
+    run.move(up)
+    run.move(above)
+    touching = {_pair(info.entity, support)}
+    run.guard(Guard(held=block, allowed=touching, stop_on={support}))
+    run.move(place, speed=run.g.max_speed / 3)
+    run.guard(Guard(allowed=touching | {_pair(lay.gripper, info.entity)}))
+    run.fingers(close=False, duration=FINGER_OPEN_TIME)
+    t_open = float(d.time)
+    run.wait(RELEASE_SETTLE_TIME, until=lambda: d.time - t_open > 0.2 and lay.block_speed(d, block) < 0.005)
+    run.move(np.array([place[0], place[1], up[2]]), speed=run.g.max_speed / 2)
+    run.wait(0.1)
+
+
+@SKILLS.skill("Stack", params=("Gripper", "Block", "Place", "Block"), budget=12.0,
+              senses=("on", "clear", "gripper_empty", "holding", "arm_at"))
+def stack(run: Runner, step: Step) -> None:
+    """Carry the held block over a clear block, lower it onto it and let go, then rise clear of the tower."""
+    lay, d = run.layout, run.data
+    _, block, _, target = step.args
+    if block not in _held(lay, d):
+        raise StepFailed(InvalidStep(f"the gripper is not holding {block}"))
+    base = lay.blocks[target]
+    pos = lay.block_pos(d, target)
+    _set_down(run, block, pos[:2], pos[2] + base.half[2], base.entity, target)
+    if Fact("on", (block, target)) not in observe(lay, d).facts:  # slid off, or the tower fell
+        raise StepFailed(ObjectDropped(block, float(d.time), vec3(lay.block_pos(d, block))))
+
+
+@SKILLS.skill("PutDown", params=("Gripper", "Block", "Place", "Surface"), budget=12.0,
+              senses=("on", "gripper_empty", "holding", "arm_at"))
+def put_down(run: Runner, step: Step) -> None:
+    """Set the held block down on the free spot of the table nearest the gripper, let go and rise."""
+    lay, d = run.layout, run.data
+    _, block, _, surface = step.args
+    if block not in _held(lay, d):
+        raise StepFailed(InvalidStep(f"the gripper is not holding {block}"))
+    spot = free_spot(lay, d, block)
+    if spot is None:
+        raise StepFailed(InvalidStep(f"no free spot on {surface} within reach for {block}"))
+    _set_down(run, block, spot, lay.table_top, lay.entity[surface], surface)
+    if Fact("on", (block, surface)) not in observe(lay, d).facts:
+        raise StepFailed(ObjectDropped(block, float(d.time), vec3(lay.block_pos(d, block))))
+
+
+def free_spot(lay: Layout, d: mujoco.MjData, block: str) -> np.ndarray | None:
+    """The point of a grid over the table, within reach, that is clear of every other block, bin and
+    obstacle by a margin and nearest the gripper; None when there is none."""
+    half = lay.blocks[block].half[:2]
+    room = _room(lay.scene.gripper.finger_open, half)
+    keep_out: list[tuple[np.ndarray, np.ndarray]] = []  # (centre xy, half extents xy)
+    keep_out += [(lay.block_pos(d, n)[:2], i.half[:2]) for n, i in lay.blocks.items() if n != block]
+    keep_out += [(b.centre[:2], np.array(b.spec.size[:2]) / 2) for b in lay.bins.values()]
+    keep_out += [(np.array(o.pose.position[:2]), np.array(o.size[:2]) / 2) for o in lay.scene.obstacles]
+    table = lay.scene.table
+    lo = np.maximum(np.array(table.pose.position[:2]) - np.array(table.size[:2]) / 2 + half, lay.reach_min[:2])
+    hi = np.minimum(np.array(table.pose.position[:2]) + np.array(table.size[:2]) / 2 - half, lay.reach_max[:2])
+    tool = lay.tool(d)[:2]
+    best, best_d = None, np.inf
+    for x in np.arange(lo[0], hi[0] + 1e-9, SPOT_PITCH):
+        for y in np.arange(lo[1], hi[1] + 1e-9, SPOT_PITCH):
+            p = np.array([x, y])
+            if any(np.all(np.abs(p - c) < h + half + room) for c, h in keep_out):
+                continue
+            dist = float(np.linalg.norm(p - tool))
+            if dist < best_d:
+                best, best_d = p, dist
+    return best
 
 
 # -------------------------------------------------------------------------------------------- sensors
@@ -212,11 +355,41 @@ def sense_in(p: Percept) -> list[Fact]:
 
 @SKILLS.sensor("on")
 def sense_on(p: Percept) -> list[Fact]:
-    """on(block, table): resting on the table top."""
+    """on(block, table): resting on the table top; on(block, other): resting on the other block's top."""
     lay, d = p.layout, p.data
-    return [Fact("on", (name, lay.scene.table.name)) for name in lay.blocks
-            if name not in p.held and lay.table_geom in p.supports[name]
-            and abs(lay.block_bottom(d, name) - lay.table_top) < RESTING_TOLERANCE]
+    facts = []
+    for name in lay.blocks:
+        if name in p.held:
+            continue
+        bottom = lay.block_bottom(d, name)
+        if lay.table_geom in p.supports[name] and abs(bottom - lay.table_top) < RESTING_TOLERANCE:
+            facts.append(Fact("on", (name, lay.scene.table.name)))
+        for other in _resting_on(p, name):
+            facts.append(Fact("on", (name, other)))
+    return facts
+
+
+def _resting_on(p: Percept, name: str) -> list[str]:
+    """The blocks ``name`` rests on: in contact from below, their top at its bottom, it over their top."""
+    lay, d = p.layout, p.data
+    pos, bottom = lay.block_pos(d, name), lay.block_bottom(d, name)
+    out = []
+    for other, info in lay.blocks.items():
+        if other == name or info.geom not in p.supports[name]:
+            continue
+        below = lay.block_pos(d, other)
+        top = below[2] + info.half[2]
+        if abs(bottom - top) < RESTING_TOLERANCE and np.all(np.abs(pos[:2] - below[:2]) < info.half[:2]):
+            out.append(other)
+    return out
+
+
+@SKILLS.sensor("clear")
+def sense_clear(p: Percept) -> list[Fact]:
+    """clear(block): no other block rests on it."""
+    lay = p.layout
+    covered = {lay.blocks[n].geom for n in lay.blocks} & set().union(*p.supports.values())
+    return [Fact("clear", (name,)) for name, info in lay.blocks.items() if info.geom not in covered]
 
 
 @SKILLS.sensor("arm_at")
