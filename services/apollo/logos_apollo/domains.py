@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from logos_hcg_store.model import build_domain_model
+from logos_shared import records
 from logos_shared.bus import Bus
 from logos_shared.domains import DomainError, DomainFolder, resolve
 from logos_shared.errors import BadRequest, LogosError
@@ -59,7 +59,7 @@ def read(domain: str | Path) -> tuple[str, DomainFolder | None, GraphChange]:
 
 def check(bus: Bus, name: str, folder: DomainFolder | None, change: GraphChange) -> talos.DomainChecked:
     """Talos's verdict on the domain's schemas and predicates; raises `DomainMismatch` on any problem."""
-    model = build_domain_model(list(change.upsert_nodes), list(change.upsert_rels), name)
+    model = records.domain_model(change.upsert_nodes, change.upsert_rels, name)
     source = str(folder.path) if folder is not None else name
     checked = bus.call(talos.CHECK_DOMAIN, talos.CheckDomain(domain=name, model=model, source=source), timeout=30)
     if checked.problems:

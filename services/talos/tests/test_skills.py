@@ -5,7 +5,7 @@ from __future__ import annotations
 import msgspec
 import pytest
 
-from logos_hcg_store.model import build_domain_model  # test-only: the model hcg-store would serve
+from logos_shared import records
 from logos_shared.domain import Parameter, Schema
 from logos_shared.domains import domain_names
 from logos_shared.facts import Fact
@@ -17,7 +17,7 @@ from logos_talos.skills import NoSkills, SkillSet, check_domain, domain_modules,
 
 def model_of(name: str):
     change = load_domain(default_domain_path(name))
-    return build_domain_model(list(change.upsert_nodes), list(change.upsert_rels), name)
+    return records.domain_model(change.upsert_nodes, change.upsert_rels, name)
 
 
 @pytest.mark.parametrize("name", domain_names())

@@ -116,6 +116,37 @@ class DomainChecked(Message, tag="domain_checked"):
     sensors: tuple[str, ...] = ()
 
 
+class AfterStep(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """Matches an executed step by its typed fields: its schema (empty: any) and arguments it has."""
+
+    schema: str = ""
+    with_args: tuple[str, ...] = ()
+    """Arguments the step must have (in any position), e.g. ``("red_block",)``."""
+
+    def matches(self, step: Step) -> bool:
+        return (not self.schema or step.schema == self.schema) and set(self.with_args) <= set(step.args)
+
+
+class Disturb(Message, tag="disturb"):
+    """Arm a scenario disturbance that fires once, right after the next executed step that matches
+    ``after`` and before that step's outcome is observed: a `Push` through the physics, or (``stop``)
+    talos going down: it answers that step, refuses every later request and exits.
+
+    Give at most one of ``push`` and ``stop``; neither disarms. A later `Disturb` replaces an armed one.
+    """
+
+    after: AfterStep
+    push: Push | None = None
+    stop: bool = False
+
+
+class Armed(Message, tag="armed"):
+    """The disturbance is armed (``armed`` false: none is)."""
+
+    after: AfterStep
+    armed: bool = True
+
+
 # events ----------------------------------------------------------------------------------------
 class WorldSample(Message, tag="world_sample"):
     """A state of the world: after an executed step or a push, or at the end of an imagined rollout."""
@@ -137,11 +168,12 @@ RESET = Endpoint(SERVICE, "reset", Reset, Observation)
 LOAD_SCENE = Endpoint(SERVICE, "load_scene", LoadScene, Observation)
 PUSH = Endpoint(SERVICE, "push", Push, Observation)
 CHECK_DOMAIN = Endpoint(SERVICE, "check_domain", CheckDomain, DomainChecked)
+DISTURB = Endpoint(SERVICE, "disturb", Disturb, Armed)
 
 WORLD_STATES = Topic("world/states", WorldSample)
 
-Request = Execute | Simulate | Observe | Reset | LoadScene | Push | CheckDomain
-Reply = Executed | Simulated | Observation | DomainChecked
+Request = Execute | Simulate | Observe | Reset | LoadScene | Push | Disturb | CheckDomain
+Reply = Executed | Simulated | Observation | Armed | DomainChecked
 
-ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH, CHECK_DOMAIN)
+ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH, DISTURB, CHECK_DOMAIN)
 TOPICS = (WORLD_STATES,)
