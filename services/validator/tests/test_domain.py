@@ -57,7 +57,7 @@ def test_initial_state(domain):
                if r.type == "HAS_STATE" and r.properties.get("current")}
     assert current == {Fact.parse(t) for t in (
         "arm_at(gripper, home)", "gripper_empty(gripper)", "on(red_block, table)", "on(blue_block, table)",
-        "on(green_block, table)")}
+        "on(green_block, table)", "clear(red_block)", "clear(blue_block)", "clear(green_block)")}
 
 
 def _schema(domain, name):
@@ -82,7 +82,7 @@ def test_schemas(domain):
     f = Fact.parse
     grasp = _schema(domain, "Grasp")
     assert grasp["params"] == [("?g", "Gripper"), ("?b", "Block"), ("?s", "Surface")]
-    assert grasp["REQUIRES"] == {f("arm_at(?g, ?b)"), f("gripper_empty(?g)"), f("on(?b, ?s)")}
+    assert grasp["REQUIRES"] == {f("arm_at(?g, ?b)"), f("gripper_empty(?g)"), f("on(?b, ?s)"), f("clear(?b)")}
     assert grasp["CAUSES"] == {f("holding(?g, ?b)")}
     assert grasp["DELETES"] == {f("gripper_empty(?g)"), f("on(?b, ?s)")}
     pre = _schema(domain, "MoveToPreGrasp")
@@ -99,6 +99,14 @@ def test_schemas(domain):
     assert rel["params"] == [("?g", "Gripper"), ("?b", "Block"), ("?c", "Bin")]
     assert rel["CAUSES"] == {f("in(?b, ?c)"), f("gripper_empty(?g)")}
     assert rel["DELETES"] == {f("holding(?g, ?b)")}
+    stack = _schema(domain, "Stack")
+    assert stack["params"] == [("?g", "Gripper"), ("?b", "Block"), ("?from", "Place"), ("?t", "Block")]
+    assert stack["REQUIRES"] == {f("holding(?g, ?b)"), f("arm_at(?g, ?from)"), f("clear(?t)")}
+    assert stack["CAUSES"] == {f("on(?b, ?t)"), f("gripper_empty(?g)"), f("arm_at(?g, elsewhere)")}
+    assert stack["DELETES"] == {f("holding(?g, ?b)"), f("arm_at(?g, ?from)"), f("clear(?t)")}
+    unstack = _schema(domain, "Unstack")
+    assert unstack["CAUSES"] == {f("holding(?g, ?b)"), f("clear(?u)")}
+    assert domain.by_name["Unstack"].properties["constraints"] == ["?b != ?u"]
 
 
 def test_stable_identifiers():
