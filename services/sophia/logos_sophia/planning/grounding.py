@@ -525,12 +525,16 @@ def ground(
     if deadline is not None and clock() > deadline:
         raise GroundingInterrupted()
 
+    calls = [0]
+
     def emit(g: _SchemaGrounder, args: tuple[str, ...]) -> None:
+        if deadline is not None:
+            calls[0] += 1
+            if not calls[0] & 1023 and clock() > deadline:
+                raise GroundingInterrupted()
         key = (g.number, args)
         if key in actions:
             return
-        if deadline is not None and not len(actions) & 255 and clock() > deadline:
-            raise GroundingInterrupted()
         if (g.schema.name, args) in excluded_actions:
             return
         if not g.neg_static_ok(args, static):
@@ -587,8 +591,8 @@ def ground(
     if general:
         n_schemas = len(schemas)
         n_effects = len(effect_rules)
-        return _build_general(
-            model, goal, grounders, list(actions), n_schemas, n_effects, owner, static_preds, store, init_facts, rounds)
+        return _build_general(model, goal, grounders, list(actions), n_schemas, n_effects, owner, static_preds, store,
+                              init_facts, rounds, deadline)
 
     # ---- build the integer task ----
     fact_id: dict[tuple[Fact, bool], int] = {}
@@ -622,7 +626,8 @@ def ground(
     adds: list[frozenset[int]] = []
     dels: list[frozenset[int]] = []
     schema_of: list[Schema] = []
-    for g, args in ground_list:
+    for k, (g, args) in enumerate(ground_list):
+        _check_deadline(deadline, k)
         s = g.schema
         pidx = g.pidx
         pre = []
@@ -782,8 +787,13 @@ def _strata(rules: list[Schema], derived: set[str]) -> dict[str, int]:
     raise PlanningModelError("the derived predicates are not stratified")
 
 
+def _check_deadline(deadline: float | None, k: int) -> None:
+    if deadline is not None and not k & 1023 and time.perf_counter() > deadline:
+        raise GroundingInterrupted()
+
+
 def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owner, static_preds, store,
-                   init_facts, rounds) -> Task | GroundingFailure:
+                   init_facts, rounds, deadline=None) -> Task | GroundingFailure:
     """The integer task of a model with conditional effects or axioms (see ``Task``)."""
     fact_id: dict[tuple[Fact, bool], int] = {}
     facts: list[tuple[Fact, bool]] = []
@@ -836,7 +846,8 @@ def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owne
     # derived facts are set by the axioms
     names, oargs, costs, pres, adds, dels, schema_of, conds, conflicts = [], [], [], [], [], [], [], [], []
     built = []
-    for g, args in ops:
+    for k, (g, args) in enumerate(ops):
+        _check_deadline(deadline, k)
         s = g.schema
         pre = literals(s.requires, s.requires_not, g.pidx, args)
         if pre is None:
@@ -858,7 +869,8 @@ def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owne
                 cond.append((frozenset(c), a, d))
         built.append((g, args, pre, add, dele, cond))
     axiom_list = []
-    for g, args in axioms:
+    for k, (g, args) in enumerate(axioms):
+        _check_deadline(deadline, k)
         body = literals(g.schema.requires, g.schema.requires_not, g.pidx, args)
         if body is None:
             continue
@@ -877,7 +889,8 @@ def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owne
         if not positive:
             neg_of[fid(f)] = i
     derived_ids = {i for i, (f, _) in enumerate(facts) if f.predicate in derived_preds}
-    for g, args, pre, add, dele, cond in built:
+    for k, (g, args, pre, add, dele, cond) in enumerate(built):
+        _check_deadline(deadline, k)
         s = g.schema
         conflict_facts = set(add) & set(dele)
         for c, a, d in cond:
