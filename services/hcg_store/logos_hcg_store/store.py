@@ -8,17 +8,23 @@ reach Cypher only as parameters of dynamic labels (``$(...)``) after the allow-l
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterable
 
 import msgspec
 import neo4j
 
-from logos_shared.errors import BadRequest, InvalidChange
+from logos_hcg_store.readonly import check_read_query
+from logos_shared.errors import BadRequest, InvalidChange, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord
 from logos_shared.ontology import Ontology
+from logos_shared.records import fact_of
 
 BASE_LABEL = "Node"
+
+QUERY_SLOTS = 2
+"""User queries (`logos query`) that may run at once; the bus has more workers than this."""
 
 _NEIGHBOURHOOD = """
 MATCH (n:Node) WHERE n.uuid IN $uuids
@@ -127,6 +133,7 @@ class GraphStore:
         self.driver = driver
         self.database = database
         self.ontology = ontology
+        self._query_slots = threading.BoundedSemaphore(QUERY_SLOTS)
 
     def _read(self, query: str, **params) -> list[neo4j.Record]:
         records, _, _ = self.driver.execute_query(
@@ -231,7 +238,7 @@ class GraphStore:
         )
         if not records:
             return None
-        return sorted(Fact(s["predicate"], tuple(s["args"])) for s in records[0]["states"])
+        return sorted(fact_of(node_record(s)) for s in records[0]["states"])
 
     def current_states(self, entity: str = "", scope: str = "") -> list[Fact] | None:
         """Current states of an entity by name (None if unknown), or of all entities, in one scope."""
@@ -243,10 +250,10 @@ class GraphStore:
         records = self._read(
             "MATCH (e:Entity)-[h:HAS_STATE {current: true}]->(s:State) "
             "WHERE ($name = '' OR e.name = $name) AND coalesce(e.scope, '') = $scope "
-            "RETURN s.predicate AS p, s.args AS a",
+            "RETURN s",
             name=entity, scope=scope,
         )
-        return sorted({Fact(r["p"], tuple(r["a"])) for r in records})
+        return sorted({fact_of(node_record(r["s"])) for r in records})
 
     def subgraph(self, query: str, **params) -> tuple[list[NodeRecord], list[RelRecord]]:
         """Nodes and relationships returned by a read query as ``nodes`` and ``rels`` lists."""
@@ -268,23 +275,44 @@ class GraphStore:
         unique = {n.uuid: n for n in nodes}
         return list(unique.values()), rels
 
-    def read_only(self, cypher: str, parameters: dict, limit: int) -> tuple[list[str], list[list[object]], bool]:
-        """Run a user's query in a read transaction (the server refuses writes there)."""
+    def read_only(self, cypher: str, parameters: dict, limit: int, timeout_s: float,
+                  max_bytes: int) -> tuple[list[str], list[list[object]], bool]:
+        """Run a user's query in a read transaction that Neo4j ends after `timeout_s`.
 
+        The query must pass the read gate first; at most `QUERY_SLOTS` such queries run at once (the
+        others are refused at once, so inspection cannot tie up the store), and a reply past
+        `max_bytes` of JSON is refused rather than built.
+        """
+        check_read_query(cypher)
+        if not self._query_slots.acquire(blocking=False):
+            raise Unavailable(f"{QUERY_SLOTS} queries are running already; try again when one ends",
+                              limit="query_slots", slots=QUERY_SLOTS)
+
+        @neo4j.unit_of_work(timeout=timeout_s)
         def work(tx):
             result = tx.run(cypher, parameters)
-            rows = []
+            rows, size = [], 0
             for record in result:
                 if len(rows) == limit:
                     return list(result.keys()), rows, True
-                rows.append([_plain(v) for v in record.values()])
+                row = [_plain(v) for v in record.values()]
+                size += len(msgspec.json.encode(row))
+                if size > max_bytes:
+                    raise BadRequest(f"query refused: its rows pass the reply limit of {max_bytes} bytes",
+                                     limit="max_reply_bytes", max_bytes=max_bytes)
+                rows.append(row)
             return list(result.keys()), rows, False
 
-        with self.driver.session(database=self.database, default_access_mode=neo4j.READ_ACCESS) as session:
-            try:
+        try:
+            with self.driver.session(database=self.database, default_access_mode=neo4j.READ_ACCESS) as session:
                 return session.execute_read(work)
-            except neo4j.exceptions.ClientError as exc:
-                raise BadRequest(f"query refused: {exc.message}", code=exc.code) from exc
+        except neo4j.exceptions.ClientError as exc:
+            if "TransactionTimedOut" in (exc.code or ""):
+                raise Timeout(f"the query did not finish within {timeout_s:g} s and was stopped",
+                              timeout_s=timeout_s) from exc
+            raise BadRequest(f"query refused: {exc.message}", code=exc.code) from exc
+        finally:
+            self._query_slots.release()
 
     def plans(self) -> list[NodeRecord]:
         records = self._read("MATCH (p:Plan) RETURN p ORDER BY p.created_at DESC")
