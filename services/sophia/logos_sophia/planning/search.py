@@ -394,6 +394,32 @@ class SearchOutcome:
         self.initial_h = initial_h
 
 
+class _RelaxedView:
+    """The relaxed rules of a general task (``RelaxedPlanHeuristic``) seen as a STRIPS task, for
+    finding landmarks."""
+
+    __slots__ = ("pre", "add", "init", "goal", "facts", "num_ops")
+
+    def __init__(self, task: Task, heur: RelaxedPlanHeuristic) -> None:
+        self.pre = [frozenset(p) for p in heur.pre_lists]
+        self.add = [frozenset(a) for a in heur.add_lists]
+        self.init = task.init | heur.always | {nf for f, nf in heur.fresh_nots if f not in task.init}
+        self.goal = task.goal
+        self.facts = range(len(heur.pre_of))
+        self.num_ops = len(self.pre)
+
+
+# rule visits spent finding the landmarks of a general task, whose relaxed rules can be many
+GENERAL_LANDMARK_WORK = 2_000_000
+
+
+def _landmarks(task: Task, heur: RelaxedPlanHeuristic, deadline: float | None) -> LandmarkCountHeuristic:
+    if not task.general:
+        return LandmarkCountHeuristic(task, deadline=deadline)
+    return LandmarkCountHeuristic(_RelaxedView(task, heur), heur.owner, len(task.facts), task.num_ops,
+                                  work_limit=GENERAL_LANDMARK_WORK, deadline=deadline)
+
+
 class LandmarkCountHeuristic:
     """Landmark counting (as in LAMA) over fact landmarks found by back-chaining from the goals.
 
@@ -406,7 +432,13 @@ class LandmarkCountHeuristic:
     are all accepted.
     """
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, owner: list[int] | None = None, real_facts: int | None = None,
+                 real_ops: int | None = None, work_limit: int | None = None, deadline: float | None = None) -> None:
+        # ``task`` may be the relaxed rules of a general task (``relaxed_view``): then ``owner`` maps
+        # each rule to its operator (-1: an axiom), only facts below ``real_facts`` (those states
+        # hold) become landmarks, and preferred operators are the ``real_ops`` operators. The
+        # back-chaining stops (keeping the landmarks found) after ``work_limit`` rule visits or at
+        # ``deadline``.
         n = task.num_ops
         pre_of: list[list[int]] = [[] for _ in task.facts]
         for o in range(n):
@@ -420,10 +452,16 @@ class LandmarkCountHeuristic:
         index = {f: i for i, f in enumerate(facts)}
         orders: set[tuple[int, int]] = set()
         queue = list(facts)
+        work = 0
         while queue:
+            if work_limit is not None and work > work_limit:
+                break
+            if deadline is not None and time.perf_counter() > deadline:
+                break
             lm = queue.pop(0)
             if lm in task.init:
                 continue
+            work += n
             reach = self._reachable_without(task, lm, pre_of)
             first = [o for o in adders.get(lm, ()) if task.pre[o] <= reach]
             if not first:
@@ -432,6 +470,8 @@ class LandmarkCountHeuristic:
             for o in first[1:]:
                 shared &= task.pre[o]
             for p in sorted(shared):
+                if real_facts is not None and p >= real_facts:
+                    continue
                 if p not in index:
                     index[p] = len(facts)
                     facts.append(p)
@@ -459,6 +499,12 @@ class LandmarkCountHeuristic:
                 if i is not None:
                     m |= 1 << i
             adds_mask[o] = m
+        if owner is not None:
+            by_op = [0] * (real_ops or 0)
+            for r, m in enumerate(adds_mask):
+                if owner[r] >= 0:
+                    by_op[owner[r]] |= m
+            adds_mask = by_op
         self.adds_mask = adds_mask
 
     @staticmethod
@@ -536,15 +582,14 @@ def greedy_search(
 
     The status is 'memory' once the process's resident memory passes ``memory_limit`` bytes.
     ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
-    search does). On a general task (conditional effects, axioms) landmarks and the lookahead
-    are left out."""
-    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal and not task.general else None
+    search does). On a general task (conditional effects, axioms) landmarks are found in its
+    relaxed rules, and the lookahead is left out."""
+    heur = RelaxedPlanHeuristic(task, unit_costs=unit_costs)
+    lmh = _landmarks(task, heur, deadline) if landmarks and task.goal else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
-        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False,
-                     memory_limit)
-    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False,
-                  memory_limit)
+        return _gbfs(task, heur, lmh, deadline, node_limit, boost, False, memory_limit)
+    first = _gbfs(task, heur, lmh, deadline, first_limit, boost, False, memory_limit)
     if first.status != "nodes":
         return first
     rest = None if node_limit is None else node_limit - first.expanded
