@@ -241,13 +241,14 @@ def test_cli_writes_a_valid_plan_without_importing_the_bus_types(tmp_path):
     (tmp_path / "d.pddl").write_text(DOMAIN)
     (tmp_path / "p.pddl").write_text(PROBLEM)
     code = (
-        "import sys, runpy\n"
-        "sys.argv = ['x', 'd.pddl', 'p.pddl', '--out', 'plan']\n"
-        "try:\n    runpy.run_module('logos_sophia.planning', run_name='__main__')\n"
-        "except SystemExit as e:\n    assert e.code == 0, e.code\n"
+        "import sys\n"
+        "from logos_sophia.planning.__main__ import main\n"
+        "assert main(['d.pddl', 'p.pddl', '--out', 'plan']) == 0\n"
         "assert 'msgspec' not in sys.modules and 'logos_shared.domain' not in sys.modules\n"
+        "print('checked')\n"
     )
-    subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True)
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, check=True, capture_output=True, text=True)
+    assert out.stdout.strip() == "checked"
     model, goal = loads(DOMAIN, PROBLEM)
     steps = parse_ipc_plan((tmp_path / "plan").read_text())
     assert steps and validate([f"{n}({', '.join(a)})" for n, a in steps], model, goal).valid

@@ -11,6 +11,7 @@ a limit).
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -154,4 +155,9 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # skip freeing the search's states one by one at exit (it can take a noticeable fraction of a
+    # second after a large search): the plan is written and the streams are flushed
+    os._exit(code)
