@@ -28,7 +28,7 @@ def improve(task: Task, plan: list[int], *, deadline: float | None = None, memor
     """The cheapest plan found by weighted A* below the cost of ``plan`` (``plan`` itself when
     none is cheaper) before ``deadline`` and while resident memory stays below ``memory_limit``."""
     best, best_cost = plan, plan_cost(task, plan)
-    heur = RelaxedPlanHeuristic(task)
+    heur = RelaxedPlanHeuristic(task, additive=True)
     for w in weights:
         found = _weighted_astar(task, heur, w, best_cost, deadline, memory_limit)
         if found is None:
@@ -41,26 +41,52 @@ def improve(task: Task, plan: list[int], *, deadline: float | None = None, memor
 
 def _weighted_astar(task: Task, heur: RelaxedPlanHeuristic, w: float, bound: float,
                     deadline: float | None, memory_limit: int | None) -> list[int] | None:
-    """A plan costing less than ``bound``, or None (none exists, or the deadline passed)."""
+    """A plan costing less than ``bound``, or None (none exists, or a limit passed).
+
+    Lazy (as in LAMA): a successor enters the open lists with its parent's heuristic value and is
+    evaluated when taken out; preferred operators' successors also enter a second list, and the
+    two lists take turns."""
     evaluate = heur.evaluate
     costs, goal = task.costs, task.goal
     successor = task.successor
     init = task.init
-    h0, _, app0 = evaluate(init)
+    h0, pref0, app0 = evaluate(init)
     if h0 is None:
         return None
     best_g = {init: 0.0}
     parents: dict = {init: None}
-    # entries carry the state's applicable operators, found when its heuristic value was
-    heap = [(w * h0, h0, 0, 0.0, init, app0)]
+    closed: set = set()
+    queues: list[list] = [[], []]
     counter = 0
+
+    def push(state, g, h, applicable, preferred):
+        nonlocal counter
+        pref = set(preferred)
+        for o in applicable:
+            ng = g + costs[o]
+            if ng >= bound:
+                continue
+            counter += 1
+            entry = (ng + w * h, counter, ng, state, o)
+            heapq.heappush(queues[0], entry)
+            if o in pref:
+                heapq.heappush(queues[1], entry)
+
+    push(init, 0.0, h0, app0, pref0)
+    turn = 0
     expanded = 0
     now = time.perf_counter
     memory_check = 0
-    while heap:
-        _, _, _, g, state, applicable = heapq.heappop(heap)
-        if g > best_g[state]:
+    while queues[0] or queues[1]:
+        q = queues[turn] if queues[turn] else queues[1 - turn]
+        turn = 1 - turn
+        _, _, g, parent, o = heapq.heappop(q)
+        state = successor(parent, o)
+        old = best_g.get(state)
+        if old is not None and old <= g:
             continue
+        best_g[state] = g
+        parents[state] = (parent, o)
         if goal <= state:
             return _path(parents, state)
         expanded += 1
@@ -70,21 +96,10 @@ def _weighted_astar(task: Task, heur: RelaxedPlanHeuristic, w: float, bound: flo
             memory_check = expanded + MEMORY_CHECK_EVERY
             if over(memory_limit):
                 return None
-        for o in applicable:
-            ng = g + costs[o]
-            if ng >= bound:
-                continue
-            nxt = successor(state, o)
-            old = best_g.get(nxt)
-            if old is not None and old <= ng:
-                continue
-            hn, _, app = evaluate(nxt)
-            if hn is None:
-                continue
-            best_g[nxt] = ng
-            parents[nxt] = (state, o)
-            counter += 1
-            heapq.heappush(heap, (ng + w * hn, hn, counter, ng, nxt, app))
+        h, preferred, applicable = evaluate(state)
+        if h is None:
+            continue
+        push(state, g, h, applicable, preferred)
     return None
 
 
