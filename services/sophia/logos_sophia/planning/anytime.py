@@ -13,8 +13,8 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
-from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
-from logos_sophia.planning.search import RelaxedPlanHeuristic
+from logos_sophia.planning.limits import Limits, over
+from logos_sophia.planning.search import RelaxedPlanHeuristic, extract_plan
 
 WEIGHTS = (5.0, 3.0, 2.0, 1.5, 1.0)
 
@@ -75,8 +75,7 @@ def _weighted_astar(task: Task, heur: RelaxedPlanHeuristic, w: float, bound: flo
     push(init, 0.0, h0, app0, pref0)
     turn = 0
     expanded = 0
-    now = time.perf_counter
-    memory_check = 0
+    limits = Limits(deadline, memory_limit)
     while queues[0] or queues[1]:
         q = queues[turn] if queues[turn] else queues[1 - turn]
         turn = 1 - turn
@@ -88,27 +87,12 @@ def _weighted_astar(task: Task, heur: RelaxedPlanHeuristic, w: float, bound: flo
         best_g[state] = g
         parents[state] = (parent, o)
         if goal <= state:
-            return _path(parents, state)
+            return extract_plan(parents, state)
         expanded += 1
-        if deadline is not None and now() > deadline:
+        if limits.reached(expanded) is not None:
             return None
-        if memory_limit is not None and expanded >= memory_check:
-            memory_check = expanded + MEMORY_CHECK_EVERY
-            if over(memory_limit):
-                return None
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
         push(state, g, h, applicable, preferred)
     return None
-
-
-def _path(parents: dict, state) -> list[int]:
-    plan = []
-    entry = parents[state]
-    while entry is not None:
-        state, o = entry
-        plan.append(o)
-        entry = parents[state]
-    plan.reverse()
-    return plan

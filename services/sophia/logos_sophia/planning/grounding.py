@@ -595,16 +595,8 @@ def ground(
                               init_facts, rounds, deadline)
 
     # ---- build the integer task ----
-    fact_id: dict[tuple[Fact, bool], int] = {}
-    facts: list[tuple[Fact, bool]] = []
-
-    def fid(f: Fact, positive: bool = True) -> int:
-        key = (f, positive)
-        i = fact_id.get(key)
-        if i is None:
-            i = fact_id[key] = len(facts)
-            facts.append(key)
-        return i
+    ids = _FactIds()
+    fact_id, facts, fid = ids.ids, ids.facts, ids.id
 
     reached = lambda f: store.has(f.predicate, f.args)  # noqa: E731
     # negated fluent facts that matter: in negative preconditions (reachable fact) or negative goals
@@ -694,6 +686,24 @@ def ground(
         return GroundingFailure("the goal is unreachable even ignoring delete effects (negative preconditions block it)")
     task.stats["grounding_rounds"] = rounds
     return task
+
+
+class _FactIds:
+    """Integer ids of ``(fact, positive)`` pairs, in the order first asked for."""
+
+    __slots__ = ("ids", "facts")
+
+    def __init__(self) -> None:
+        self.ids: dict[tuple[Fact, bool], int] = {}
+        self.facts: list[tuple[Fact, bool]] = []
+
+    def id(self, f: Fact, positive: bool = True) -> int:
+        key = (f, positive)
+        i = self.ids.get(key)
+        if i is None:
+            i = self.ids[key] = len(self.facts)
+            self.facts.append(key)
+        return i
 
 
 class GroundingInterrupted(Exception):
@@ -795,16 +805,8 @@ def _check_deadline(deadline: float | None, k: int) -> None:
 def _build_general(model, goal, grounders, instances, n_schemas, n_effects, owner, static_preds, store,
                    init_facts, rounds, deadline=None) -> Task | GroundingFailure:
     """The integer task of a model with conditional effects or axioms (see ``Task``)."""
-    fact_id: dict[tuple[Fact, bool], int] = {}
-    facts: list[tuple[Fact, bool]] = []
-
-    def fid(f: Fact, positive: bool = True) -> int:
-        key = (f, positive)
-        i = fact_id.get(key)
-        if i is None:
-            i = fact_id[key] = len(facts)
-            facts.append(key)
-        return i
+    ids = _FactIds()
+    fact_id, facts, fid = ids.ids, ids.facts, ids.id
 
     def reached(f: Fact) -> bool:
         return store.has(f.predicate, f.args)

@@ -9,11 +9,10 @@ search is meant for small tasks (the agent's own goals); large tasks use ``greed
 from __future__ import annotations
 
 import heapq
-import time
 
 from logos_sophia.planning.grounding import Task
-from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
-from logos_sophia.planning.search import SearchOutcome
+from logos_sophia.planning.limits import Limits
+from logos_sophia.planning.search import SearchOutcome, extract_plan
 
 
 class HMax:
@@ -88,24 +87,20 @@ def astar_search(task: Task, *, deadline: float | None = None, node_limit: int |
     counter = 0
     expanded = generated = 0
     ops = range(task.num_ops)
-    now = time.perf_counter
-    memory_check = 0
+    limits = Limits(deadline, memory_limit)
     while heap:
         _, _, _, g, state = heapq.heappop(heap)
         if state in closed or g > best_g[state]:
             continue
         if goal <= state:
-            return SearchOutcome("found", _path(parents, state), expanded, generated, h0)
+            return SearchOutcome("found", extract_plan(parents, state), expanded, generated, h0)
         closed.add(state)
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and now() > deadline:
-            return SearchOutcome("time", [], expanded, generated, h0)
-        if memory_limit is not None and expanded >= memory_check:
-            memory_check = expanded + MEMORY_CHECK_EVERY
-            if over(memory_limit):
-                return SearchOutcome("memory", [], expanded, generated, h0)
+        stop = limits.reached(expanded)
+        if stop is not None:
+            return SearchOutcome(stop, [], expanded, generated, h0)
         for o in ops:
             if not pre[o] <= state:
                 continue
@@ -123,14 +118,3 @@ def astar_search(task: Task, *, deadline: float | None = None, node_limit: int |
             counter += 1
             heapq.heappush(heap, (ng + hn, hn, counter, ng, nxt))
     return SearchOutcome("exhausted", [], expanded, generated, h0)
-
-
-def _path(parents: dict, state) -> list[int]:
-    plan = []
-    entry = parents[state]
-    while entry is not None:
-        state, o = entry
-        plan.append(o)
-        entry = parents[state]
-    plan.reverse()
-    return plan

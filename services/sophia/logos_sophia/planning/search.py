@@ -24,7 +24,7 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
-from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
+from logos_sophia.planning.limits import Limits
 
 
 class RelaxedPlanHeuristic:
@@ -43,8 +43,8 @@ class RelaxedPlanHeuristic:
         pre, add = task.pre, task.add
         # a general task is relaxed into unary rules: each operator, each of its conditional
         # effects (the operator's precondition plus the effect's condition) and each axiom
-        # (cost 0); ``owner`` maps a rule to its operator (-1 for axioms). Negated derived facts
-        # are taken as reachable (a safe relaxation), so the relaxation never cuts a real plan.
+        # (cost 0), and the rules reaching negated derived facts (``_relax_negated_axioms``);
+        # ``owner`` maps a rule to its operator (-1 for axioms). The relaxation never cuts a plan.
         self.general = task.general
         self.owner: list[int] | None = None
         self.always: frozenset[int] = frozenset()
@@ -394,32 +394,6 @@ class SearchOutcome:
         self.initial_h = initial_h
 
 
-class _RelaxedView:
-    """The relaxed rules of a general task (``RelaxedPlanHeuristic``) seen as a STRIPS task, for
-    finding landmarks."""
-
-    __slots__ = ("pre", "add", "init", "goal", "facts", "num_ops")
-
-    def __init__(self, task: Task, heur: RelaxedPlanHeuristic) -> None:
-        self.pre = [frozenset(p) for p in heur.pre_lists]
-        self.add = [frozenset(a) for a in heur.add_lists]
-        self.init = task.init | heur.always | {nf for f, nf in heur.fresh_nots if f not in task.init}
-        self.goal = task.goal
-        self.facts = range(len(heur.pre_of))
-        self.num_ops = len(self.pre)
-
-
-# rule visits spent finding the landmarks of a general task, whose relaxed rules can be many
-GENERAL_LANDMARK_WORK = 2_000_000
-
-
-def _landmarks(task: Task, heur: RelaxedPlanHeuristic, deadline: float | None) -> LandmarkCountHeuristic:
-    if not task.general:
-        return LandmarkCountHeuristic(task, deadline=deadline)
-    return LandmarkCountHeuristic(_RelaxedView(task, heur), heur.owner, len(task.facts), task.num_ops,
-                                  work_limit=GENERAL_LANDMARK_WORK, deadline=deadline)
-
-
 class LandmarkCountHeuristic:
     """Landmark counting (as in LAMA) over fact landmarks found by back-chaining from the goals.
 
@@ -432,13 +406,8 @@ class LandmarkCountHeuristic:
     are all accepted.
     """
 
-    def __init__(self, task: Task, owner: list[int] | None = None, real_facts: int | None = None,
-                 real_ops: int | None = None, work_limit: int | None = None, deadline: float | None = None) -> None:
-        # ``task`` may be the relaxed rules of a general task (``relaxed_view``): then ``owner`` maps
-        # each rule to its operator (-1: an axiom), only facts below ``real_facts`` (those states
-        # hold) become landmarks, and preferred operators are the ``real_ops`` operators. The
-        # back-chaining stops (keeping the landmarks found) after ``work_limit`` rule visits or at
-        # ``deadline``.
+    def __init__(self, task: Task, deadline: float | None = None) -> None:
+        # the back-chaining stops at ``deadline``, keeping the landmarks found
         n = task.num_ops
         pre_of: list[list[int]] = [[] for _ in task.facts]
         for o in range(n):
@@ -452,16 +421,12 @@ class LandmarkCountHeuristic:
         index = {f: i for i, f in enumerate(facts)}
         orders: set[tuple[int, int]] = set()
         queue = list(facts)
-        work = 0
         while queue:
-            if work_limit is not None and work > work_limit:
-                break
             if deadline is not None and time.perf_counter() > deadline:
                 break
             lm = queue.pop(0)
             if lm in task.init:
                 continue
-            work += n
             reach = self._reachable_without(task, lm, pre_of)
             first = [o for o in adders.get(lm, ()) if task.pre[o] <= reach]
             if not first:
@@ -470,8 +435,6 @@ class LandmarkCountHeuristic:
             for o in first[1:]:
                 shared &= task.pre[o]
             for p in sorted(shared):
-                if real_facts is not None and p >= real_facts:
-                    continue
                 if p not in index:
                     index[p] = len(facts)
                     facts.append(p)
@@ -499,12 +462,6 @@ class LandmarkCountHeuristic:
                 if i is not None:
                     m |= 1 << i
             adds_mask[o] = m
-        if owner is not None:
-            by_op = [0] * (real_ops or 0)
-            for r, m in enumerate(adds_mask):
-                if owner[r] >= 0:
-                    by_op[owner[r]] |= m
-            adds_mask = by_op
         self.adds_mask = adds_mask
 
     @staticmethod
@@ -582,10 +539,12 @@ def greedy_search(
 
     The status is 'memory' once the process's resident memory passes ``memory_limit`` bytes.
     ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
-    search does). On a general task (conditional effects, axioms) landmarks are found in its
-    relaxed rules, and the lookahead is left out."""
+    search does). On a general task (conditional effects, axioms) landmarks and the lookahead
+    are left out."""
     heur = RelaxedPlanHeuristic(task, unit_costs=unit_costs)
-    lmh = _landmarks(task, heur, deadline) if landmarks and task.goal else None
+    # (on general tasks landmarks cost more than they save in the ADL suite)
+    use_landmarks = landmarks and task.goal and not task.general
+    lmh = LandmarkCountHeuristic(task, deadline=deadline) if use_landmarks else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
         return _gbfs(task, heur, lmh, deadline, node_limit, boost, False, memory_limit)
@@ -673,8 +632,7 @@ def _gbfs(
     best_f = h0
     best_l = hl0
     expanded = 1
-    now = time.perf_counter
-    memory_check = 0
+    limits = Limits(deadline, memory_limit)
     while True:
         qi = -1
         for i in range(nq):
@@ -689,16 +647,13 @@ def _gbfs(
             continue
         parents[state] = (parent, o)
         if goal <= state:
-            return SearchOutcome("found", _extract(parents, state), expanded, generated, h0)
+            return SearchOutcome("found", extract_plan(parents, state), expanded, generated, h0)
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and now() > deadline:
-            return SearchOutcome("time", [], expanded, generated, h0)
-        if memory_limit is not None and expanded >= memory_check:
-            memory_check = expanded + MEMORY_CHECK_EVERY
-            if over(memory_limit):
-                return SearchOutcome("memory", [], expanded, generated, h0)
+        stop = limits.reached(expanded)
+        if stop is not None:
+            return SearchOutcome(stop, [], expanded, generated, h0)
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
@@ -732,7 +687,7 @@ def _gbfs(
                 break
             parents[nxt] = (state, tuple(path))
             if goal <= nxt:
-                return SearchOutcome("found", _extract(parents, nxt), expanded, generated, h0)
+                return SearchOutcome("found", extract_plan(parents, nxt), expanded, generated, h0)
             expanded += 1
             if node_limit is not None and expanded > node_limit:
                 return SearchOutcome("nodes", [], expanded - 1, generated, h0)
@@ -766,7 +721,9 @@ def _gbfs(
     return SearchOutcome("exhausted", [], expanded, generated, h0)
 
 
-def _extract(parents: dict, state) -> list[int]:
+def extract_plan(parents: dict, state) -> list[int]:
+    """The operators on the path to ``state`` through ``parents`` (state -> (parent, operator or
+    lookahead path)), in order."""
     plan = []
     entry = parents[state]
     while entry is not None:
