@@ -97,3 +97,17 @@ def test_memory_limit_is_a_typed_limit(make_blocks):
         result = solve(model, goal, quality=quality, memory_limit_mb=1)
         assert isinstance(result, LimitReached) and result.which == "memory"
     assert solve(model, goal, memory_limit_mb=4096).solved
+
+
+def test_small_optimal_falls_back_to_the_greedy_search(make_blocks, monkeypatch):
+    from logos_shared.domain import Goal
+    from logos_shared.facts import Fact
+    from logos_sophia.planning import planner, solve, validate
+
+    model = make_blocks([["A", "B", "C", "D", "E"]])
+    goal = Goal(tuple(Fact.parse(f) for f in ("on(D, E)", "on(C, D)", "on(B, C)", "on(A, B)")))
+    monkeypatch.setattr(planner, "SMALL_TASK_EXPANSIONS", 1)  # A* gives up at once
+    result = solve(model, goal, quality="small-optimal")
+    assert result.solved and validate(result.plan, model, goal).valid
+    monkeypatch.setattr(planner, "SMALL_TASK_SECONDS", 0.0)
+    assert solve(model, goal, quality="small-optimal").solved

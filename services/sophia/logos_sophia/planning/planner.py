@@ -26,6 +26,8 @@ from logos_sophia.planning.search import greedy_search, shorten
 # most this many expansions; beyond either bound the greedy search's first plan is taken
 SMALL_TASK_OPS = 2000
 SMALL_TASK_EXPANSIONS = 20000
+SMALL_TASK_SECONDS = 2.0
+SMALL_TASK_SHARE = 0.5
 QUALITIES = ("first", "anytime", "optimal", "small-optimal")
 
 
@@ -52,7 +54,8 @@ def solve(
     necessarily cheapest); ``"anytime"`` that plan improved until ``time_limit`` by weighted A*
     searches of falling weight (the cheapest found); ``"optimal"`` A* with an admissible heuristic (a cheapest plan, or a
     limit); ``"small-optimal"`` a cheapest plan when the task is small enough for A* to settle it
-    quickly (``SMALL_TASK_OPS``, ``SMALL_TASK_EXPANSIONS``), else the first plan. The agent plans
+    quickly (``SMALL_TASK_OPS``, ``SMALL_TASK_EXPANSIONS``, ``SMALL_TASK_SECONDS``), else the first
+    plan. The agent plans
     its own goals with ``"small-optimal"``.
 
     ``memory_limit_mb`` bounds the process's resident memory during the search (checked every
@@ -80,16 +83,7 @@ def solve(
         return Unsolvable(task.reason, task.unreachable + task.negated, stats)
     if deadline is not None and t1 > deadline:
         return LimitReached("time", _stats(task, None, t0, t1, t1))
-    outcome = None
-    if quality == "optimal":
-        outcome = astar_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
-    elif quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS:
-        budget = SMALL_TASK_EXPANSIONS if node_limit is None else min(node_limit, SMALL_TASK_EXPANSIONS)
-        outcome = astar_search(task, deadline=deadline, node_limit=budget, memory_limit=memory_limit)
-        if outcome.status == "nodes":
-            outcome = None
-    if outcome is None:
-        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
+    outcome = _search(task, quality, deadline, node_limit, memory_limit, unit_costs=False)
     t2 = time.perf_counter()
     if outcome.status == "exhausted":
         return Unsolvable(
@@ -145,28 +139,37 @@ def solve_pddl(
     if isinstance(task, GroundingFailure):
         return Unsolvable(task.reason, tuple(Fact(f.predicate, f.args) for f in task.unreachable + task.negated),
                           SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
-    if quality == "optimal" or (quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS):
-        outcome = astar_search(task, deadline=deadline, memory_limit=memory_limit,
-                               node_limit=node_limit if quality == "optimal" else SMALL_TASK_EXPANSIONS)
-        if outcome.status == "nodes" and quality == "small-optimal":
-            outcome = None
-    else:
-        outcome = None
-    if outcome is None:
-        outcome = greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit,
-                                unit_costs=model.general_cost)
+    outcome = _search(task, quality, deadline, node_limit, memory_limit, unit_costs=model.general_cost)
     t2 = time.perf_counter()
     if outcome.status == "exhausted":
         return Unsolvable(f"search space exhausted ({outcome.expanded} states): no sequence of actions reaches "
                           "the goal", (), _stats(task, outcome, t0, t1, t2))
     if outcome.status != "found":
         return LimitReached(outcome.status, _stats(task, outcome, t0, t1, t2))
-    ops = outcome.plan if quality in ("optimal", "small-optimal") else shorten(task, outcome.plan)
+    ops = shorten(task, outcome.plan)
     if quality == "anytime":
         ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
     steps, init, goal = _task_steps(task, ops)
     plan = build_plan(steps, init, goal)
     return PlanFound(plan, _stats(task, outcome, t0, t1, time.perf_counter()))
+
+
+def _search(task: Task, quality: str, deadline: float | None, node_limit: int | None, memory_limit: int | None,
+            unit_costs: bool):
+    """The search ``quality`` asks for (see ``solve``). With ``"small-optimal"``, A* may spend at
+    most ``SMALL_TASK_EXPANSIONS`` expansions and ``SMALL_TASK_SHARE`` of the remaining time (at
+    most ``SMALL_TASK_SECONDS``); past either, the greedy search runs with what is left."""
+    if quality == "optimal":
+        return astar_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit)
+    if quality == "small-optimal" and task.num_ops <= SMALL_TASK_OPS:
+        budget = SMALL_TASK_EXPANSIONS if node_limit is None else min(node_limit, SMALL_TASK_EXPANSIONS)
+        now = time.perf_counter()
+        share = SMALL_TASK_SECONDS if deadline is None else min(SMALL_TASK_SECONDS, (deadline - now) * SMALL_TASK_SHARE)
+        outcome = astar_search(task, deadline=now + share, node_limit=budget, memory_limit=memory_limit)
+        if outcome.status not in ("nodes", "time") or (deadline is not None and time.perf_counter() > deadline):
+            return outcome
+    return greedy_search(task, deadline=deadline, node_limit=node_limit, memory_limit=memory_limit,
+                         unit_costs=unit_costs)
 
 
 def _task_steps(task: Task, ops: list[int]) -> tuple[list[PlanStep], list[Fact], Goal]:
