@@ -11,7 +11,7 @@ import uuid as uuid_mod
 import neo4j
 import pytest
 
-from logos_shared.errors import BadRequest, NotFound, Unavailable
+from logos_shared.errors import BadRequest, NotFound, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
@@ -127,10 +127,21 @@ def test_labels_outside_the_allow_list_are_rejected(bus, loaded):
 
 
 def test_dangling_reference_is_rejected(bus, loaded):
-    state = NodeRecord(uid(), ("State",), {"name": "on(x, y)", "predicate": "on", "args": ["x", "y"]})
-    change = GraphChange(upsert_nodes=(state,), upsert_rels=(RelRecord("HAS_STATE", uid(), state.uuid),))
+    state = NodeRecord(uid(), ("State",), {"name": "on(red_block, x)", "predicate": "on", "args": ["red_block", "x"]})
+    ghost = uid()
+    red = entity_uuid(loaded, "red_block")
+    owned = RelRecord("HAS_STATE", red, state.uuid, {"current": False})
+    change = GraphChange(upsert_nodes=(state,), upsert_rels=(owned, RelRecord("HAS_STATE", ghost, state.uuid)))
     reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
     assert isinstance(reply, hcg.Rejected)
+    dangling = [v for v in reply.violations if v.shape == "ExistingNodeShape"]
+    assert [v.focus_node for v in dangling] == [ghost] and "does not exist" in dangling[0].message
+    assert all(ghost in (v.focus_node, v.value) for v in reply.violations), reply.violations  # nothing else
+    # the same change without the dangling relationship is accepted: that relationship alone was refused
+    fine = GraphChange(upsert_nodes=(state,), upsert_rels=(owned,))
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=fine), timeout=30), hcg.Committed)
+    undo = GraphChange(delete_nodes=(state.uuid,), delete_rels=(owned,))
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=undo), timeout=30), hcg.Committed)
 
 
 def test_commit_indexes_searches_and_deletes(bus, loaded):
@@ -292,18 +303,46 @@ def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):
     assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=red), timeout=20).node.properties["name"] == "red_block"
 
 
-def test_several_validators_can_serve_at_once(config, bus, loaded):
-    from conftest import ServiceProcess
+def commits_are_validated(bus, tag: str) -> None:
+    good = NodeRecord(uid(), ("Concept",), {"name": f"Shared{tag}"})
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,))), timeout=60),
+                      hcg.Committed)
+    bad = NodeRecord(uid(), ("Entity", "Robot"), {"name": f"r{tag}"})
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(bad,))), timeout=60)
+    assert isinstance(reply, hcg.Rejected) and any("Robot" in v.message for v in reply.violations)
+
+
+@pytest.fixture()
+def second_validator(config, bus, hcg_services):
+    """A second validator process beside the session's; the session's one is running again afterwards."""
+    from conftest import ServiceProcess, _wait_present
 
     second = ServiceProcess(["-m", "logos_validator.node"], config.home_path / "logs" / "validator-second.log")
+    first = hcg_services["validator"]
     try:
-        wait_until(lambda: len(bus.present("validator")) >= 2, 60, "a second validator present")
-        for i in range(4):
-            good = NodeRecord(uid(), ("Concept",), {"name": f"Shared{i}"})
-            reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(good,))), timeout=60)
-            assert isinstance(reply, hcg.Committed)
-            bad = NodeRecord(uid(), ("Entity", "Robot"), {"name": f"r{i}"})
-            reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(bad,))), timeout=60)
-            assert isinstance(reply, hcg.Rejected)
+        wait_until(lambda: len(bus.present("validator")) >= 2, 90, "a second validator present",
+                   abort=lambda: second.proc.poll() is not None and second.log.read_text())
+        yield second
     finally:
         second.stop()
+        if first.proc.poll() is not None:
+            hcg_services["validator"] = ServiceProcess(["-m", "logos_validator.node"], first.log)
+            _wait_present(config, "validator", hcg_services["validator"])
+
+
+def test_several_validators_can_be_present_at_once(bus, loaded, second_validator):
+    for i in range(3):
+        commits_are_validated(bus, f"both{i}")
+
+
+@pytest.mark.xfail(strict=True, raises=Timeout, reason=(
+    "a Zenoh client session that has routed a query to one of several queryables of a key keeps routing "
+    "to it after it leaves (eclipse-zenoh 1.10.2; a fresh session routes to the one left): hcg-store's "
+    "long-lived session then times out on validate_change. The fix belongs in logos_shared.bus."))
+def test_the_second_validator_serves_when_the_first_leaves(bus, loaded, hcg_services, second_validator):
+    commits_are_validated(bus, "before")
+    hcg_services["validator"].stop()
+    alone = wait_until(lambda: len(present := bus.present("validator")) == 1 and present, 30,
+                       "only one validator present")
+    assert alone[0][1].endswith(str(second_validator.proc.pid)), alone
+    commits_are_validated(bus, "second")

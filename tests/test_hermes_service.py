@@ -58,10 +58,27 @@ def test_grounding_evidence_and_typed_outcomes(bus, hermes):
     assert isinstance(off, msg.Declined) and off.reason == "off_topic"
 
 
-def test_unknown_words_go_to_semantic_search(bus, hermes):
-    result = parse(bus, "put the widget in the bin")
-    assert isinstance(result, msg.NotFoundInWorld)
-    assert "nearest" in result.missing[0].reason  # hcg-store's SEARCH was asked
+def test_a_word_only_its_meaning_grounds_is_found_by_milvus_search(bus, hermes):
+    """"flat support" is no name, colour or lexicon word: only the Surface concept's embedding in Milvus
+    (hcg-store's SEARCH) grounds it, to the one Surface in the world, the table."""
+    from logos_hermes.model import default_model
+    from logos_hermes.parser import Parser
+    from logos_hermes.world import World
+
+    request = "put the red block on the flat support"
+    result = parse(bus, request)
+    assert isinstance(result, msg.ParsedGoal), result
+    assert result.goal == Goal(facts=(Fact("on", ("red_block", "table")),))
+    assert ("flat support", "Surface", "embedding") in {(ev.words, ev.node, ev.how) for ev in result.evidence}
+    # the same parser without semantic search cannot ground it
+    model = bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel(), timeout=10).model
+    graph = bus.call(hcg.GET_ENTITIES, hcg.GetEntities(), timeout=10)
+    blind = Parser(World.from_records(graph.nodes, graph.rels, model), default_model(), None).parse(request)
+    assert isinstance(blind, msg.NotFoundInWorld) and blind.missing[0].words == "the flat support"
+
+    unknown = parse(bus, "put the widget in the bin")
+    assert isinstance(unknown, msg.NotFoundInWorld)
+    assert "nearest:" in unknown.missing[0].reason  # hcg-store's SEARCH was asked, and found nothing close
 
 
 def test_explanation_names_every_causal_link(bus, hermes):

@@ -14,9 +14,33 @@ from logos_shared.messages import endpoints, json_schema
 from logos_shared.messages.base import SCHEMA_VERSION, Error, ErrorCode, HealthReply, HealthRequest
 
 
+SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes"}
+"""Every process but apollo (the command line) is a service on the bus."""
+
+ENDPOINT_KEYS = {
+    "logos/hcg-store/commit", "logos/hcg-store/find_causes", "logos/hcg-store/get_current_state",
+    "logos/hcg-store/get_domain_model", "logos/hcg-store/get_entities", "logos/hcg-store/get_neighbourhood",
+    "logos/hcg-store/get_node", "logos/hcg-store/get_plan", "logos/hcg-store/get_requirements",
+    "logos/hcg-store/health", "logos/hcg-store/list_plans", "logos/hcg-store/query", "logos/hcg-store/resync",
+    "logos/hcg-store/search",
+    "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
+    "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
+    "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
+    "logos/talos/execute", "logos/talos/health", "logos/talos/load_scene", "logos/talos/observe",
+    "logos/talos/push", "logos/talos/reset", "logos/talos/simulate",
+    "logos/validator/health", "logos/validator/validate_change", "logos/validator/validate_plan",
+}
+"""The bus contract, stated: adding, renaming or dropping an endpoint is a change made here on purpose."""
+
+
 def test_every_service_has_a_health_endpoint():
-    services = {ep.service for ep in endpoints() if ep.verb == "health"}
-    assert {"hcg-store", "validator"} <= services
+    from logos_shared.topology import SERVICES as TOPOLOGY
+
+    assert {spec.name for spec in TOPOLOGY} == SERVICES
+    assert {ep.service for ep in endpoints() if ep.verb == "health"} == SERVICES
+    for service in SERVICES:
+        health = next(ep for ep in endpoints() if ep.service == service and ep.verb == "health")
+        assert health.request is HealthRequest and health.reply is HealthReply, service
 
 
 def test_messages_are_tagged_and_strict():
@@ -47,8 +71,8 @@ def test_error_replies_raise_their_own_class():
 def test_json_schema_covers_every_endpoint():
     schema = json_schema()
     assert schema["x-schema-version"] == SCHEMA_VERSION
-    keys = {e["key"] for e in schema["x-endpoints"]}
-    assert {f"logos/{ep.service}/{ep.verb}" for ep in endpoints()} == keys
+    assert {e["key"] for e in schema["x-endpoints"]} == ENDPOINT_KEYS
+    assert {f"logos/{ep.service}/{ep.verb}" for ep in endpoints()} == ENDPOINT_KEYS
     for name in ("Error", "HealthRequest", "HealthReply"):
         assert name in schema["$defs"]
     assert schema["$defs"]["Error"]["properties"]["code"]["$ref"] == "#/$defs/ErrorCode"

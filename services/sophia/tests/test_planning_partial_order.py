@@ -112,6 +112,7 @@ def test_links_and_linearisations(make_pick_place, make_blocks, bench_dir):
 def test_reduction_has_same_closure_and_is_minimal(make_pick_place, make_blocks, bench_dir):
     for model, goal in _problems(make_pick_place, make_blocks, bench_dir):
         plan = solve(model, goal, time_limit=30).plan
+        assert plan.precedes and plan.orderings, f"{model.name}: a plan of several dependent steps has orderings"
         full = plan.ordering_closure()
         reduced = Plan(plan.steps, orderings=plan.precedes).ordering_closure()
         assert full == reduced
@@ -129,12 +130,14 @@ def test_dropping_any_threat_ordering_can_break_a_linearisation(make_blocks):
     model = make_blocks([["A", "C"], ["B"]])
     goal = Goal((F("on(A, B)"), F("on(B, C)")))
     plan = solve(model, goal).plan
-    for o in plan.precedes:
+    assert any(reason.kind == "threat" for o in plan.orderings for reason in o.reasons), "Sussman has threats"
+    adjacent = [o for o in plan.precedes if o.after == o.before + 1]
+    assert adjacent, "a totally ordered Sussman plan has forced orderings between neighbours"
+    for o in adjacent:
         # steps adjacent in the sequence whose order is forced must be invalid when swapped
-        if o.after == o.before + 1:
-            seq = list(range(len(plan)))
-            seq[o.before], seq[o.after] = seq[o.after], seq[o.before]
-            assert not validate([plan.steps[i] for i in seq], model, goal).valid
+        seq = list(range(len(plan)))
+        seq[o.before], seq[o.after] = seq[o.after], seq[o.before]
+        assert not validate([plan.steps[i] for i in seq], model, goal).valid
 
 
 def test_unordered_steps_explained_as_not_ordered(bench_dir):
@@ -146,11 +149,11 @@ def test_unordered_steps_explained_as_not_ordered(bench_dir):
     a, b = free[0]
     assert isinstance(explain_order(plan, a, b), NotOrdered)
     assert isinstance(explain_order(plan, b, a), NotOrdered)
-    seq = list(range(len(plan)))
-    seq.remove(a)
-    seq.insert(seq.index(b) + 1, a)  # a moved to just after b; still consistent iff nothing forces it
-    if all(not ((x, a) in closure and seq.index(x) > seq.index(a)) and
-           not ((a, x) in closure and seq.index(x) < seq.index(a)) for x in range(len(plan)) if x != a):
-        assert validate([plan.steps[i] for i in seq], model, goal).valid
-    for (x, y) in list(closure)[:20]:
+    # a linearisation that puts b before a exists (a topological order of the closure with b first of
+    # the two), and it is a valid plan: nothing forces a before b
+    swapped = next(order for order in random_linearisations(plan, random.Random(3), 500)
+                   if order.index(b) < order.index(a))
+    assert validate([plan.steps[i] for i in swapped], model, goal).valid
+    assert closure, "deliveries still order loading before driving before unloading"
+    for (x, y) in sorted(closure)[:20]:
         assert isinstance(explain_order(plan, x, y), OrderingExplanation)

@@ -74,11 +74,11 @@ def test_recordings_are_made_in_strict_mode(tmp_path):
 def test_camera_image_is_rendered_and_logged(tmp_path):
     scene = msgspec.structs.replace(default_scene(), camera=CameraSpec(width=160, height=120))
     world = World(scene)
-    try:
-        image = world.render()
-    except Exception as exc:  # no EGL on this machine
-        pytest.skip(f"headless rendering unavailable: {exc}")
+    image = world.render()  # headless through EGL (scripts/test sets MUJOCO_GL=egl)
     assert image.shape == (120, 160, 3) and image.std() > 5
+    world.apply_push("red_block", displacement=(0.0, 0.15))
+    moved = world.render()
+    assert (moved != image).any(), "the camera image does not follow the physics"
     recorder = Recorder(tmp_path / "cam.rrd", strict=True)
     recorder.log_image("world/camera", image, world.time)
     recorder.close()

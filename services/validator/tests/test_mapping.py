@@ -101,14 +101,23 @@ def test_iri_helpers():
 
 
 def test_rdf_to_records_derives_uuids_for_domain_iris():
+    explicit = uid()
     g = Graph()
-    g.parse(data="""
+    g.parse(data=f"""
         @prefix logos: <https://w3id.org/logos/core#> .
         <http://example.org/thing> a logos:Concept ; logos:name "Thing" .
+        <http://example.org/other> a logos:Concept ; logos:name "Other" .
+        <http://example.org/given> a logos:Concept ; logos:name "Given" ; logos:uuid "{explicit}" .
     """, format="turtle")
     nodes, _ = rdf_to_records(g)
-    assert nodes == rdf_to_records(g)[0]  # stable
-    msgspec.convert(msgspec.to_builtins(nodes[0]), NodeRecord)  # a valid uuid
+    by_name = {n.properties["name"]: n for n in nodes}
+    assert set(by_name) == {"Thing", "Other", "Given"}
+    # uuid5 of the IRI in the domain namespace (8a3c6f0e-...): the same file always gives the same uuids
+    namespace = uuid_mod.UUID("8a3c6f0e-5d1b-4b7e-9a2f-6c0d9e4b1a73")
+    assert by_name["Thing"].uuid == str(uuid_mod.uuid5(namespace, "http://example.org/thing"))
+    assert by_name["Other"].uuid == str(uuid_mod.uuid5(namespace, "http://example.org/other"))
+    assert by_name["Given"].uuid == explicit
+    assert all(n.labels == ("Concept",) for n in nodes)
 
 
 def test_fact_helpers():
