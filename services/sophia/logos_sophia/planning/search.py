@@ -24,6 +24,7 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
+from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
 
 
 class RelaxedPlanHeuristic:
@@ -37,29 +38,81 @@ class RelaxedPlanHeuristic:
     of the state) and ``last_plan`` holds the relaxed plan's operators.
     """
 
-    def __init__(self, task: Task, additive: bool = False) -> None:
-        n = task.num_ops
+    def __init__(self, task: Task, additive: bool = False, unit_costs: bool = False) -> None:
+        costs = [1.0] * task.num_ops if unit_costs else task.costs
+        pre, add = task.pre, task.add
+        # a general task is relaxed into unary rules: each operator, each of its conditional
+        # effects (the operator's precondition plus the effect's condition) and each axiom
+        # (cost 0); ``owner`` maps a rule to its operator (-1 for axioms). Negated derived facts
+        # are taken as reachable (a safe relaxation), so the relaxation never cuts a real plan.
+        self.general = task.general
+        self.owner: list[int] | None = None
+        self.always: frozenset[int] = frozenset()
+        self.task_pre = task.pre
         nf = len(task.facts)
-        self.pre_count = [len(p) for p in task.pre]
+        self.fresh_nots: tuple[tuple[int, int], ...] = ()
+        if task.general:
+            rpre, radd, rcost, owner = list(pre), list(add), list(costs), list(range(task.num_ops))
+            effect_dels = []
+            for o, effects in enumerate(task.cond):  # type: ignore[arg-type]
+                for c, a, d in effects:
+                    rpre.append(pre[o] | c)
+                    radd.append(a)
+                    rcost.append(costs[o])
+                    owner.append(o)
+                    effect_dels.append(d)
+            if task.axioms is not None:
+                for rules, _, nots in task.axioms.strata:
+                    for head, body in rules:
+                        rpre.append(frozenset(body))
+                        radd.append(frozenset((head,)))
+                        rcost.append(0.0)
+                        owner.append(-1)
+                nf = _relax_negated_axioms(task, nf, rpre, radd, rcost, owner, effect_dels, self)
+            pre, add, costs = rpre, radd, rcost
+            self.owner = owner
+            self.num_ops = task.num_ops
+        n = len(pre)
+        self.pre_count = [len(p) for p in pre]
         pre_of: list[list[int]] = [[] for _ in range(nf)]
         for o in range(n):
-            for f in task.pre[o]:
+            for f in pre[o]:
                 pre_of[f].append(o)
         self.pre_of = [tuple(x) for x in pre_of]
-        self.add_lists = [tuple(sorted(a)) for a in task.add]
-        self.pre_lists = [tuple(p) for p in task.pre]
-        self.no_pre = tuple(o for o in range(n) if not task.pre[o])
+        self.add_lists = [tuple(sorted(a)) for a in add]
+        self.pre_lists = [tuple(p) for p in pre]
+        self.no_pre = tuple(o for o in range(n) if not pre[o])
         self.goal = task.goal
-        self.costs = task.costs
-        self.unit = all(c == 1.0 for c in task.costs)
+        self.costs = costs
+        self.unit = all(c == 1.0 for c in costs)
         self.additive = additive
         self.last_supporter: dict[int, int] = {}
         self.last_plan: set[int] = set()
 
     def evaluate(self, state: frozenset[int]):
         """Return ``(h, preferred, applicable)``; ``h`` is None at a (relaxed) dead end."""
+        if self.general:
+            return self._evaluate_general(state)
         if self.additive:
             return self._evaluate_additive(state)
+        return self._evaluate_layered(state)
+
+    def _evaluate_general(self, state: frozenset[int]):
+        relaxed = state | self.always
+        if self.fresh_nots:
+            relaxed = relaxed | {nf for f, nf in self.fresh_nots if f not in state}
+        h, marked, triggered = (self._evaluate_additive if self.additive else self._evaluate_layered)(relaxed)
+        num_ops, pre, owner = self.num_ops, self.task_pre, self.owner
+        applicable = [o for o in triggered if o < num_ops and pre[o] <= state]
+        if h is None or h == 0:
+            return h, (), applicable
+        ops = {owner[r] for r in self.last_plan if owner[r] >= 0}  # type: ignore[index]
+        self.last_plan = ops
+        h = len(ops) if self.unit else sum(self.costs[o] for o in ops)
+        app = set(applicable)
+        return h, [o for o in ops if o in app], applicable
+
+    def _evaluate_layered(self, state: frozenset[int]):
         goal = self.goal
         pre_of = self.pre_of
         add_lists = self.add_lists
@@ -191,6 +244,94 @@ class RelaxedPlanHeuristic:
         return sum(self.costs[o] for o in marked), preferred, applicable
 
 
+def _relax_negated_axioms(task: Task, nf: int, rpre: list, radd: list, rcost: list, owner: list,
+                          effect_dels: list, heur: RelaxedPlanHeuristic) -> int:
+    """Relaxed rules that achieve the negation of a derived fact: ``not d`` once every rule of
+    ``d`` has a false body literal (an auxiliary fact per rule, reached from the negation of any
+    of its literals). Negations of fluents no operator condition mentions get fresh ids, true
+    where the fluent is false and added by the operators deleting it. A derived predicate defined
+    through itself (recursively) is not negated this way: its negation is taken as always
+    reachable (a safe relaxation). Sets ``heur.always`` and ``heur.fresh_nots``; returns the
+    number of relaxed facts."""
+    facts = task.facts
+    neg_of = dict(task.neg_of)
+    pos_of = {n: f for f, n in neg_of.items()}
+    bodies: dict[int, list[tuple[int, ...]]] = {}
+    for rules, _, _ in task.axioms.strata:  # type: ignore[union-attr]
+        for head, body in rules:
+            bodies.setdefault(head, []).append(body)
+    derived_pos = {f for f in task.derived if f not in pos_of}
+    # predicates defined through themselves
+    deps: dict[str, set[str]] = {}
+    for head, bs in bodies.items():
+        hp = facts[head][0].predicate
+        d = deps.setdefault(hp, set())
+        for body in bs:
+            d.update(facts[f][0].predicate for f in body if f in derived_pos)
+    recursive = set()
+    for p in deps:
+        seen, stack = set(), list(deps[p])
+        while stack:
+            q = stack.pop()
+            if q == p:
+                recursive.add(p)
+                break
+            if q not in seen:
+                seen.add(q)
+                stack.extend(deps.get(q, ()))
+    always = set()
+    fresh: dict[int, int] = {}
+    todo = [f for f in derived_pos if f in neg_of]
+
+    def negation(l: int) -> int:
+        nonlocal nf
+        if l in pos_of:
+            return pos_of[l]
+        if l not in neg_of:
+            neg_of[l] = nf
+            pos_of[nf] = l
+            nf += 1
+            if l in derived_pos:
+                todo.append(l)
+            fresh[l] = neg_of[l]
+        return neg_of[l]
+
+    done = set()
+    while todo:
+        d = todo.pop()
+        if d in done:
+            continue
+        done.add(d)
+        nd = neg_of[d]
+        if facts[d][0].predicate in recursive:
+            always.add(nd)
+            continue
+        aux = []
+        for body in bodies.get(d, ()):
+            a = nf
+            nf += 1
+            aux.append(a)
+            for l in body:
+                rpre.append(frozenset((negation(l),)))
+                radd.append(frozenset((a,)))
+                rcost.append(0.0)
+                owner.append(-1)
+        rpre.append(frozenset(aux))
+        radd.append(frozenset((nd,)))
+        rcost.append(0.0)
+        owner.append(-1)
+    # fresh negations of fluents are added by the relaxed operators deleting the fluent
+    fluent_fresh = {f: n for f, n in fresh.items() if f not in derived_pos}
+    if fluent_fresh:
+        for r, d in enumerate([*task.dele, *effect_dels]):
+            extra = [fluent_fresh[f] for f in d if f in fluent_fresh]
+            if extra:
+                radd[r] = radd[r] | frozenset(extra)
+    heur.always = frozenset(always)
+    heur.fresh_nots = tuple(fresh.items())
+    return nf
+
+
 def _relaxed_plan_in_order(heur: RelaxedPlanHeuristic) -> list[int]:
     """The last relaxed plan, every operator after the supporters of its preconditions."""
     supporter = heur.last_supporter
@@ -241,7 +382,7 @@ def _lookahead(task: Task, state: frozenset[int], ops: list[int]) -> tuple[froze
 
 
 class SearchOutcome:
-    """``status`` is 'found', 'exhausted', 'time' or 'nodes'; ``plan`` holds operator ids."""
+    """``status`` is 'found', 'exhausted', 'time', 'memory' or 'nodes'; ``plan`` holds operator ids."""
 
     __slots__ = ("status", "plan", "expanded", "generated", "initial_h")
 
@@ -380,6 +521,8 @@ def greedy_search(
     node_limit: int | None = None,
     boost: int = 1000,
     landmarks: bool = True,
+    unit_costs: bool = False,
+    memory_limit: int | None = None,
 ) -> SearchOutcome:
     """Lazy GBFS with the FF heuristic (and, with ``landmarks``, landmark counting) and preferred
     operators: one open list of all successors and one of preferred successors per heuristic,
@@ -389,16 +532,24 @@ def greedy_search(
     ``FIRST_PHASE_EXPANSIONS`` expansions (enough for most tasks). If that does not settle the
     task, the search starts over with the relaxed plans of the additive heuristic and a lookahead
     (as in YAHSP) that follows each evaluated state's relaxed plan as far as it applies; this
-    second phase runs to completion (or the limits). Expansion counts add up over both phases."""
-    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal else None
+    second phase runs to completion (or the limits). Expansion counts add up over both phases.
+
+    The status is 'memory' once the process's resident memory passes ``memory_limit`` bytes.
+    ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
+    search does). On a general task (conditional effects, axioms) landmarks and the lookahead
+    are left out."""
+    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal and not task.general else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
-        return _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, node_limit, boost, False)
-    first = _gbfs(task, RelaxedPlanHeuristic(task), lmh, deadline, first_limit, boost, False)
+        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False,
+                     memory_limit)
+    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False,
+                  memory_limit)
     if first.status != "nodes":
         return first
     rest = None if node_limit is None else node_limit - first.expanded
-    second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True), lmh, deadline, rest, boost, True)
+    second = _gbfs(task, RelaxedPlanHeuristic(task, additive=True, unit_costs=unit_costs), lmh, deadline, rest,
+                   boost, not task.general, memory_limit)
     return SearchOutcome(
         second.status,
         second.plan,
@@ -416,6 +567,7 @@ def _gbfs(
     node_limit: int | None,
     boost: int,
     lookahead: bool,
+    memory_limit: int | None = None,
 ) -> SearchOutcome:
     evaluate = heur.evaluate
     add = task.add
@@ -424,6 +576,7 @@ def _gbfs(
     costs = task.costs
     unit = heur.unit
     init = task.init
+    successor = task.successor if task.general else None
     parents: dict[frozenset[int], tuple | None] = {init: None}
     h0, pref0, app0 = evaluate(init)
     if goal <= init:
@@ -476,6 +629,7 @@ def _gbfs(
     best_l = hl0
     expanded = 1
     now = time.perf_counter
+    memory_check = 0
     while True:
         qi = -1
         for i in range(nq):
@@ -485,7 +639,7 @@ def _gbfs(
             break
         _, _, parent, o, pacc = pop(queues[qi])
         prio[qi] += 1
-        state = (parent - dele[o]) | add[o]
+        state = (parent - dele[o]) | add[o] if successor is None else successor(parent, o)
         if state in parents:
             continue
         parents[state] = (parent, o)
@@ -494,8 +648,12 @@ def _gbfs(
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and not expanded & 63 and now() > deadline:
+        if deadline is not None and now() > deadline:
             return SearchOutcome("time", [], expanded, generated, h0)
+        if memory_limit is not None and expanded >= memory_check:
+            memory_check = expanded + MEMORY_CHECK_EVERY
+            if over(memory_limit):
+                return SearchOutcome("memory", [], expanded, generated, h0)
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
@@ -579,13 +737,14 @@ def _extract(parents: dict, state) -> list[int]:
 
 def shorten(task: Task, plan: list[int]) -> list[int]:
     """Remove state loops, then greedily eliminate redundant actions; the result stays valid."""
-    pre, add, dele, goal = task.pre, task.add, task.dele, task.goal
+    pre, goal = task.pre, task.goal
+    successor = task.successor
 
     def states_of(p: list[int]) -> list[frozenset[int]]:
         s = task.init
         out = [s]
         for o in p:
-            s = (s - dele[o]) | add[o]
+            s = successor(s, o)
             out.append(s)
         return out
 
@@ -618,7 +777,7 @@ def shorten(task: Task, plan: list[int]) -> list[int]:
         for j in range(i + 1, len(plan)):
             o = plan[j]
             if pre[o] <= s:
-                s = (s - dele[o]) | add[o]
+                s = successor(s, o)
                 kept.append(o)
         if goal <= s:
             plan = plan[:i] + kept
