@@ -20,6 +20,8 @@ from logos_shared.node import Node, run_node
 from logos_shared.ontology import load_ontology
 
 
+log = logging.getLogger("logos.hcg_store")
+
 VALIDATION_TIMEOUT_S = 30.0
 """A large change (a whole domain) takes the validator longer than an ordinary call."""
 
@@ -46,6 +48,8 @@ class HcgStoreNode(Node):
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
         self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
         hcg = self.hcg
+        if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds
+            log.info("semantic index created; rebuilding it from Neo4j: %s", hcg.resync())
         self.serve(msg.GET_NODE, lambda r: msg.NodeReply(node=hcg.node(r.uuid)))
         self.serve(msg.GET_NEIGHBOURHOOD, lambda r: msg.Subgraph(*hcg.neighbourhood(r.uuid, r.depth)))
         self.serve(msg.FIND_CAUSES, lambda r: msg.Processes(processes=hcg.schemas_causing(r.state)))
@@ -56,7 +60,7 @@ class HcgStoreNode(Node):
         self.serve(msg.QUERY, lambda r: hcg.query(r.cypher, r.parameters, r.limit))
         self.serve(msg.LIST_PLANS, lambda r: msg.Subgraph(nodes=hcg.plans()))
         self.serve(msg.GET_PLAN, lambda r: msg.Subgraph(*hcg.plan(r.plan)))
-        self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels)))
+        self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels, r.scope)))
         self.serve(msg.RESYNC, lambda r: hcg.resync())
         self.serve(msg.COMMIT, lambda r: hcg.commit(r.change, r.reason))
 

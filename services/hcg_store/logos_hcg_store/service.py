@@ -11,7 +11,7 @@ import msgspec
 
 from logos_hcg_store.model import build_domain_model
 from logos_hcg_store.semantic import SemanticIndex
-from logos_hcg_store.store import GraphStore
+from logos_hcg_store.store import BASE_LABEL, GraphStore
 from logos_shared.errors import NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord, ValidationReport
@@ -57,9 +57,14 @@ class HcgService:
     def _reindex(self, change: GraphChange) -> None:
         try:
             self.index.delete(change.delete_nodes)
-            self.index.upsert(change.upsert_nodes)
+            self.index.upsert(self._as_stored(n) for n in change.upsert_nodes)
         except Exception:  # Neo4j is the source of truth; resync repairs the index
             log.exception("Milvus update failed after commit; run resync")
+
+    def _as_stored(self, node: NodeRecord) -> NodeRecord:
+        """The node with the labels Neo4j stores for it (its labels and their superclasses)."""
+        closure = tuple(sorted(l for l in self.store.ontology.label_closure(node.labels) if l != BASE_LABEL))
+        return msgspec.structs.replace(node, labels=closure)
 
     def resync(self, batch: int = 5000) -> msg.ResyncReply:
         """Embed the nodes Milvus lacks and drop embeddings of nodes Neo4j no longer has.
@@ -130,6 +135,6 @@ class HcgService:
             raise NotFound(f"no plan with uuid {plan}", uuid=plan)
         return tuple(found[0]), tuple(found[1])
 
-    def search(self, text: str, limit: int, labels: tuple[str, ...]) -> tuple[msg.SearchHit, ...]:
-        return tuple(msg.SearchHit(uuid=u, name=n, labels=l, score=round(s, 4))
-                     for u, n, l, s in self.index.search(text, limit, labels))
+    def search(self, text: str, limit: int, labels: tuple[str, ...] = (),
+               scope: msg.SearchScope = msg.WorldScope()) -> tuple[msg.SearchHit, ...]:
+        return tuple(self.index.search(text, limit, labels, scope))

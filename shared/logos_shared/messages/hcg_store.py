@@ -108,18 +108,42 @@ class QueryResult(Message, tag="query_result"):
 
 
 # semantic search -----------------------------------------------------------------------------
+class WorldScope(msgspec.Struct, frozen=True, tag_field="kind", tag="world"):
+    """The agent's own world: nodes without a scope."""
+
+
+class PddlScope(msgspec.Struct, frozen=True, tag_field="kind", tag="pddl"):
+    """One imported PDDL problem."""
+
+    name: Annotated[str, msgspec.Meta(pattern=r"^pddl:[A-Za-z0-9_.+/-]+$", max_length=200)]
+    """As written on its nodes, e.g. ``pddl:blocks/probBLOCKS-4-0``."""
+
+
+class AllScopes(msgspec.Struct, frozen=True, tag_field="kind", tag="all"):
+    """Every scope: the world and every import."""
+
+
+SearchScope = WorldScope | PddlScope | AllScopes
+
+
 class Search(Message, tag="search"):
     text: Annotated[str, msgspec.Meta(min_length=1, max_length=1000)]
     limit: Annotated[int, msgspec.Meta(ge=1, le=100)] = 5
     labels: tuple[Label, ...] = ()
-    """Only nodes with one of these labels (all nodes when empty)."""
+    """Only nodes with one of these labels or a subclass of one (all nodes when empty)."""
+    scope: SearchScope = WorldScope()
+    """Where to search: the agent's world unless told otherwise."""
 
 
 class SearchHit(msgspec.Struct, frozen=True):
     uuid: str
     name: str
     labels: tuple[str, ...]
+    """The node's labels with their superclasses."""
     score: float
+    """Cosine similarity to the text."""
+    scope: str = ""
+    """Empty for the agent's world."""
 
 
 class SearchReply(Message, tag="search_reply"):
