@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import http.server
 import os
+import threading
 import signal
-import time
-from pathlib import Path
 
 import neo4j
 import pytest
@@ -14,6 +14,8 @@ from logos_apollo.supervisor import is_running, start_neo4j
 from logos_shared.config import load_config
 
 from conftest import free_port
+from support.sockets import LOOPBACK, listening_addresses
+from support.waiting import wait_until
 
 
 @pytest.fixture()
@@ -23,27 +25,9 @@ def private_neo4j(tmp_path, monkeypatch):
     return load_config()
 
 
-LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
-
-
-def listening_addresses(port: int) -> set[str]:
-    """Local addresses (kernel hex form) of the TCP sockets listening on `port`."""
-    found = set()
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        for line in Path(table).read_text().splitlines()[1:]:
-            fields = line.split()
-            address, _, port_hex = fields[1].partition(":")
-            if fields[3] == "0A" and int(port_hex, 16) == port:
-                found.add(address)
-    return found
-
-
 def _stop(comp) -> None:
     os.kill(comp.pid, signal.SIGTERM)
-    deadline = time.monotonic() + 60
-    while is_running(comp.pid, comp.marker):
-        assert time.monotonic() < deadline, "neo4j did not stop on SIGTERM"
-        time.sleep(0.2)
+    wait_until(lambda: not is_running(comp.pid, comp.marker), 60, "neo4j stopped on SIGTERM")
 
 
 def test_write_stop_restart_keeps_data(private_neo4j):
@@ -72,3 +56,23 @@ def test_write_stop_restart_keeps_data(private_neo4j):
         _stop(comp)
     secret = config.neo4j_data / "auth" / "password"
     assert oct(secret.stat().st_mode & 0o777) == "0o600"
+
+
+def test_cypher_can_read_no_file_and_fetch_no_url(private_neo4j, tmp_path):
+    """Even a client past hcg-store's read gate (Bolt with the password) gets no file and no URL."""
+    config = private_neo4j
+    secret_file = tmp_path / "secret.csv"
+    secret_file.write_text("top,secret\n")
+    server = http.server.ThreadingHTTPServer(("127.0.0.1", 0), http.server.SimpleHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    comp = start_neo4j(config, Path(config.home) / "neo4j.log")
+    try:
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            for url in (secret_file.as_uri(), "file:///etc/passwd", f"http://127.0.0.1:{server.server_port}/",
+                        f"http://localhost:{server.server_port}/", f"http://[::1]:{server.server_port}/"):
+                with pytest.raises(neo4j.exceptions.ClientError) as caught:
+                    driver.execute_query("LOAD CSV FROM $url AS row RETURN row", url=url)
+                assert caught.value.code == "Neo.ClientError.Statement.ExternalResourceFailed", url
+    finally:
+        server.shutdown()
+        _stop(comp)

@@ -19,6 +19,7 @@ from logos_shared.embedding import Embedder, node_text
 from logos_shared.errors import Unavailable
 from logos_shared.graph import NodeRecord
 from logos_shared.messages import hcg_store as msg
+from logos_shared.records import scope_of, words_of
 
 
 _LABEL = re.compile(r"^[A-Z][A-Za-z0-9]*$")
@@ -143,8 +144,8 @@ class SemanticIndex:
             return 0
         vectors = self.embedder.embed([text for _, text in rows])
         data = [
-            {"uuid": n.uuid, "name": str(n.properties["name"])[:NAME_LENGTH],
-             "scope": str(n.properties.get("scope", ""))[:SCOPE_LENGTH],
+            {"uuid": n.uuid, "name": words_of(n).name[:NAME_LENGTH],
+             "scope": scope_of(n)[:SCOPE_LENGTH],
              "labels": [l[:LABEL_LENGTH] for l in n.labels[:MAX_LABELS]], "embedding": vec.tolist()}
             for (n, _), vec in zip(rows, vectors)
         ]
