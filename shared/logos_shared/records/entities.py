@@ -192,6 +192,11 @@ class Words(msgspec.Struct, frozen=True):
     description: str = ""
 
 
+def scope_of(node: NodeRecord) -> str:
+    """The scope a node belongs to: empty for the agent's own world, else e.g. ``pddl:blocks/p1``."""
+    return Props(node).text("scope", "")
+
+
 def words_of(node: NodeRecord) -> Words | None:
     """The words of a node, None when it has no name."""
     props = Props(node)
