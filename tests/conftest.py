@@ -35,6 +35,8 @@ def stack_env(tmp_path_factory) -> dict[str, str]:
         "LOGOS_NEO4J_HEAP": "384m",
         # a shared 2-core machine can be slow; the suite tests behaviour, not speed
         "LOGOS_CALL_TIMEOUT": "30",
+        # the bus roles of the test services, on top of LOGOS's own
+        "LOGOS_BUS_ROLES": str(TESTS / "support" / "roles.toml"),
     }
     saved = {k: os.environ.get(k) for k in env}
     os.environ.update(env)
@@ -65,9 +67,13 @@ def neo4j_server(config) -> Component:
     stop_pid(comp.pid, comp.marker)
 
 
+HARNESS = "harness"
+"""The bus role of the tests that drive a service directly (tests/support/roles.toml)."""
+
+
 @pytest.fixture()
 def bus(config, router) -> Bus:
-    with Bus(config.bus) as b:
+    with Bus(config.bus, role=HARNESS) as b:
         yield b
 
 
@@ -131,7 +137,7 @@ def lonely(config, monkeypatch):
         proc = ServiceProcess(["-m", module], private.home_path / "logs" / f"{service}-lonely.log")
         started.append(proc)
         _wait_present(private, service, proc)
-        bus = Bus(private.bus).open()
+        bus = Bus(private.bus, role=HARNESS).open()
         buses.append(bus)
         return bus
 

@@ -13,13 +13,14 @@ import logging
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, TypeVar
 
 import msgspec
 import zenoh
 
-from logos_shared import keys
+from logos_shared import access, keys
 from logos_shared.config import BusConfig
 from logos_shared.errors import (
     InternalError,
@@ -58,10 +59,13 @@ def encode(message: Message) -> bytes:
     return _ENCODER.encode(message)
 
 
-def zenoh_config(config: BusConfig, mode: str | None = None) -> zenoh.Config:
-    """A Zenoh configuration with explicit endpoints and multicast scouting off.
+def zenoh_config(config: BusConfig, mode: str | None = None, role: str | None = None) -> zenoh.Config:
+    """A Zenoh configuration with explicit endpoints, multicast scouting off, and authentication.
 
-    A router listens on ``config.router_endpoint``; a client or peer connects to it.
+    A router listens on ``config.router_endpoint``, admits only the users in the credentials file and
+    enforces the access control generated from the roles; a client or peer connects to it as `role`
+    (``config.role`` by default). Without a credentials file a client connects anonymously, which an
+    authenticating router refuses.
     """
     mode = mode or config.mode
     if mode not in ("router", "client", "peer"):
@@ -70,11 +74,23 @@ def zenoh_config(config: BusConfig, mode: str | None = None) -> zenoh.Config:
     conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("scouting/multicast/enabled", "false")
     conf.insert_json5("scouting/gossip/enabled", "false" if mode == "router" else "true")
+    roles = access.load_roles(config.roles_file)
     if mode == "router":
         conf.insert_json5("listen/endpoints", json.dumps([config.router_endpoint]))
+        if not config.credentials:
+            raise ValueError("a LOGOS router needs a credentials file (bus.credentials)")
+        access.ensure_credentials(Path(config.credentials), roles)
+        conf.insert_json5("transport/auth/usrpwd", json.dumps({"dictionary_file": config.credentials}))
+        conf.insert_json5("access_control", json.dumps(access.acl_config(roles)))
     else:
         conf.insert_json5("listen/endpoints", "[]")
         conf.insert_json5("connect/endpoints", json.dumps([config.router_endpoint]))
+        if config.credentials:
+            user = role or config.role
+            password = access.ensure_credentials(Path(config.credentials), roles).get(user)
+            if password is None:
+                raise ValueError(f"no bus role named {user!r} (known: {', '.join(r.name for r in roles)})")
+            conf.insert_json5("transport/auth/usrpwd", json.dumps({"user": user, "password": password}))
     return conf
 
 
@@ -175,9 +191,11 @@ class Subscription:
 class Bus:
     """One Zenoh session with typed helpers. Use as a context manager or call `open`/`close`."""
 
-    def __init__(self, config: BusConfig, *, mode: str | None = None, workers: int = 4) -> None:
+    def __init__(self, config: BusConfig, *, mode: str | None = None, workers: int = 4,
+                 role: str | None = None) -> None:
         self.config = config
         self.mode = mode or config.mode
+        self.role = role or config.role
         self._workers = workers
         self._session: zenoh.Session | None = None
         self._executor: ThreadPoolExecutor | None = None
@@ -187,10 +205,12 @@ class Bus:
     # lifecycle -----------------------------------------------------------------------------
     def open(self) -> Bus:
         try:
-            self._session = zenoh.open(zenoh_config(self.config, self.mode))
+            self._session = zenoh.open(zenoh_config(self.config, self.mode, self.role))
         except zenoh.ZError as exc:
             reason = str(exc).split(" at /")[0]  # drop the library's source location
-            hint = "" if self.mode == "router" else " (is LOGOS running? 'logos up' starts it)"
+            hint = "" if self.mode == "router" else (
+                f" (is LOGOS running? 'logos up' starts it; the router admits only the roles of this home's"
+                f" credentials, and this process came as {self.role if self.config.credentials else 'nobody'})")
             raise Unavailable(
                 f"cannot open a Zenoh {self.mode} session on {self.config.router_endpoint}: {reason}{hint}",
                 endpoint=self.config.router_endpoint,
@@ -265,7 +285,8 @@ class Bus:
                           service=endpoint.service, timeout_s=timeout)
         if not self.alive(endpoint.service):
             raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
-        raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb}", service=endpoint.service)
+        raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb} (it failed, or the role "
+                      f"{self.role} may not call it)", service=endpoint.service)
 
     # pub/sub -------------------------------------------------------------------------------
     def publish(self, topic: Topic[ReqT], event: ReqT) -> None:

@@ -18,11 +18,18 @@ class ConfigError(ValueError):
 
 
 class BusConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """Zenoh: where the router listens and how services reach it."""
+    """Zenoh: where the router listens, how services reach it, and who this process is on it."""
 
     router_endpoint: str = "tcp/127.0.0.1:7447"
     mode: str = "client"
     call_timeout_s: float = 5.0
+    credentials: str = ""
+    """The role → password file (``<home>/bus/users`` unless set); empty in a config built by hand
+    means no credentials, and the router then admits nobody."""
+    role: str = "operator"
+    """The role a process without one of its own (a service sets its name) proves to the router."""
+    roles_file: str = ""
+    """Extra roles (JSON or TOML, ``roles = [...]``) for services outside LOGOS."""
 
 
 class Neo4jConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -88,6 +95,8 @@ class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 _ENV: dict[str, tuple[str, str, type]] = {
     "LOGOS_ZENOH_ENDPOINT": ("bus", "router_endpoint", str),
     "LOGOS_CALL_TIMEOUT": ("bus", "call_timeout_s", float),
+    "LOGOS_BUS_ROLE": ("bus", "role", str),
+    "LOGOS_BUS_ROLES": ("bus", "roles_file", str),
     "LOGOS_NEO4J_URI": ("neo4j", "uri", str),
     "LOGOS_NEO4J_USER": ("neo4j", "user", str),
     "LOGOS_NEO4J_PASSWORD": ("neo4j", "password", str),
@@ -134,6 +143,9 @@ def load_config(path: Path | None = None, environ: dict[str, str] | None = None)
         if name in environ:
             sections.setdefault(section, {})[key] = _coerce(name, environ[name], kind)
     sections["home"] = str(Path(sections.get("home") or home).expanduser().resolve())
+    bus = sections.setdefault("bus", {})
+    if isinstance(bus, dict) and not bus.get("credentials"):
+        bus["credentials"] = str(Path(sections["home"]) / "bus" / "users")
     try:
         return msgspec.convert(sections, Config)
     except msgspec.ValidationError as exc:

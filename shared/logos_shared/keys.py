@@ -22,6 +22,11 @@ def query_key(service: str, verb: str) -> str:
     return f"{PREFIX}/{_chunk(service, 'service')}/{_chunk(verb, 'verb')}"
 
 
+def service_pattern(service: str) -> str:
+    """Matches every queryable of one service."""
+    return f"{PREFIX}/{_chunk(service, 'service')}/*"
+
+
 def event_key(topic: str) -> str:
     return f"{PREFIX}/events/{'/'.join(_chunk(p, 'topic') for p in topic.split('/'))}"
 

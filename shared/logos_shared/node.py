@@ -41,7 +41,7 @@ class Node:
         self.config = config
         self.instance = f"{socket.gethostname().replace('.', '-')}-{os.getpid()}"
         self.version = package_version()
-        self.bus = Bus(config.bus)
+        self.bus = Bus(config.bus, role=self.service)
         self._handles: list[Server | Subscription] = []
         self._token = None
         self._started = time.monotonic()

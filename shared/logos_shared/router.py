@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import sys
 
+from logos_shared.access import private_folder
 from logos_shared.bus import Bus
 from logos_shared.config import load_config
 from logos_shared.node import configure_logging, wait_for_signal
@@ -15,6 +16,7 @@ log = logging.getLogger("logos.router")
 def main() -> int:
     configure_logging()
     config = load_config()
+    private_folder(config.home_path)
     with Bus(config.bus, mode="router") as bus:
         with bus.declare_presence("router", "main"):
             log.info("router listening on %s", config.bus.router_endpoint)
