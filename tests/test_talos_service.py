@@ -6,11 +6,11 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 
 import msgspec
 import pytest
-from conftest import ServiceProcess
+from conftest import ServiceProcess, _wait_present
+from support.waiting import wait_subscribed
 
 from logos_shared.bus import Bus
 from logos_shared.errors import BadRequest, NotFound, Unavailable
@@ -30,12 +30,7 @@ CALL = 60.0  # seconds: a rollout of the whole plan is a few seconds of CPU on a
 def talos_proc(config, router):
     """One talos process for the module (recording on, as by default)."""
     proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos.log")
-    with Bus(config.bus) as probe:
-        deadline = time.monotonic() + 90
-        while not probe.alive(talos.SERVICE):
-            assert proc.proc.poll() is None, f"talos exited:\n{proc.log.read_text()}"
-            assert time.monotonic() < deadline, "talos not present after 90 s"
-            time.sleep(0.05)
+    _wait_present(config, talos.SERVICE, proc, 90)
     yield proc
     assert proc.stop() == 0, proc.log.read_text()
 
@@ -170,7 +165,7 @@ def test_malformed_payloads_get_a_bad_request_naming_the_field(world):
 def test_world_samples_follow_executed_steps_and_pushes(world):
     got = Collector()
     with world.subscribe(talos.WORLD_STATES, got):
-        time.sleep(0.3)  # let the subscription reach the router
+        wait_subscribed(world.config, talos.WORLD_STATES)
         outcome = execute(world, pick_and_place()[0])
         (sample,) = got.wait(1)
         assert sample.source == "executed" and sample.step == pick_and_place()[0] and sample.success
@@ -240,3 +235,40 @@ def test_recording_is_on_unless_switched_off():
     assert recording_enabled({"LOGOS_TALOS_RECORD": "1"})
     for off in ("0", "false", "No", " off "):
         assert not recording_enabled({"LOGOS_TALOS_RECORD": off})
+
+
+REACHED_RED = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
+
+
+def test_an_armed_push_fires_once_right_after_the_matching_step(world):
+    push = talos.Push(body="red_block", displacement=(0.12, 0.0))
+    with pytest.raises(BadRequest, match="at most one of push and stop"):
+        world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push, stop=True), timeout=CALL)
+    with pytest.raises(NotFound):
+        table = talos.Push(body="table", displacement=(0.1, 0.0))
+        world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=table), timeout=CALL)
+    armed = world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push), timeout=CALL)
+    assert armed.armed and armed.after == REACHED_RED
+    x0 = default_scene().blocks[0].pose.position[0]
+    # the matching step: its outcome observes the block pushed away from the gripper
+    reached = execute(world, pick_and_place()[0])
+    assert reached.success, reached.failure
+    assert reached.observed.poses["red_block"].position[0] == pytest.approx(x0 + 0.12, abs=0.01)
+    assert not reached.observed.holds("arm_at(gripper, red_block)")
+    # it fired once: the world stays as the push left it
+    assert observe(world).poses["red_block"].position == pytest.approx(
+        reached.observed.poses["red_block"].position, abs=0.005)
+
+
+def test_a_push_armed_for_another_step_or_disarmed_does_not_fire(world):
+    push = talos.Push(body="red_block", displacement=(0.12, 0.0))
+    other = talos.AfterStep(schema="MoveToPreGrasp", with_args=("blue_block",))
+    world.call(talos.DISTURB, talos.Disturb(after=other, push=push), timeout=CALL)
+    outcome = execute(world, pick_and_place()[0])
+    assert outcome.success and outcome.observed.holds("arm_at(gripper, red_block)")
+    world.call(talos.RESET, talos.Reset(), timeout=CALL)
+    world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push), timeout=CALL)
+    disarmed = world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED), timeout=CALL)
+    assert not disarmed.armed
+    outcome = execute(world, pick_and_place()[0])
+    assert outcome.success and outcome.observed.holds("arm_at(gripper, red_block)")
