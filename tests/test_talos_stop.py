@@ -4,7 +4,7 @@ scenario), whatever the timing. Its own module: the talos it starts must be the 
 from __future__ import annotations
 
 import pytest
-from conftest import ServiceProcess, _wait_present
+from conftest import HARNESS, ServiceProcess, _wait_present
 
 from logos_shared.bus import Bus
 from logos_shared.errors import Unavailable
@@ -18,7 +18,7 @@ def test_an_armed_stop_takes_talos_down_right_after_the_step(config, router, tmp
     proc = ServiceProcess(["-m", "logos_talos.node"], tmp_path / "talos.log")
     try:
         _wait_present(config, talos.SERVICE, proc)
-        with Bus(config.bus) as bus:
+        with Bus(config.bus, role=HARNESS) as bus:
             after = talos.AfterStep(schema=pick_and_place()[0].schema)
             assert bus.call(talos.DISTURB, talos.Disturb(after=after, stop=True), timeout=CALL).armed
             first = bus.call(talos.EXECUTE, talos.Execute(step=pick_and_place()[0]), timeout=CALL).outcome
