@@ -162,6 +162,11 @@ def test_malformed_payloads_get_a_bad_request_naming_the_field(world):
     assert {"red_block", "blue_block", "green_block"} <= set(observe(world).poses)
 
 
+def start_x(block: str) -> float:
+    """The x coordinate of a block in the default scene."""
+    return next(b for b in default_scene().blocks if b.name == block).pose.position[0]
+
+
 def test_world_samples_follow_executed_steps_and_pushes(world):
     got = Collector()
     with world.subscribe(talos.WORLD_STATES, got):
@@ -177,7 +182,7 @@ def test_world_samples_follow_executed_steps_and_pushes(world):
         pushed = world.call(talos.PUSH, talos.Push(body="blue_block", displacement=(0.05, 0.0)), timeout=CALL)
         last = got.wait(3)[2]
         assert last.source == "pushed" and last.state == pushed.state
-    x0 = default_scene().blocks[1].pose.position[0]
+    x0 = start_x("blue_block")
     assert pushed.state.poses["blue_block"].position[0] == pytest.approx(x0 + 0.05, abs=0.01)
 
 
@@ -190,7 +195,8 @@ def test_reset_returns_to_the_initial_state_and_recordings_are_written(world, co
     recordings = sorted((config.home_path / "recordings").glob("talos-*.rrd"))
     assert recordings and all(p.stat().st_size > 0 for p in recordings)
     health = world.call(talos.HEALTH, talos.HEALTH.request(), timeout=CALL)
-    assert health.service == "talos" and health.detail["blocks"] == "red_block,blue_block,green_block"
+    assert health.service == "talos"
+    assert set(health.detail["blocks"].split(",")) == {"red_block", "blue_block", "green_block"}
 
 
 def test_scene_from_hcg_needs_hcg_store(lonely):
@@ -249,7 +255,7 @@ def test_an_armed_push_fires_once_right_after_the_matching_step(world):
         world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=table), timeout=CALL)
     armed = world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push), timeout=CALL)
     assert armed.armed and armed.after == REACHED_RED
-    x0 = default_scene().blocks[0].pose.position[0]
+    x0 = start_x("red_block")
     # the matching step: its outcome observes the block pushed away from the gripper
     reached = execute(world, pick_and_place()[0])
     assert reached.success, reached.failure

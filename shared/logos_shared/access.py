@@ -57,8 +57,8 @@ ROLES: tuple[Role, ...] = (
          publishes=("sophia/progress",), subscribes=("hcg/changes", "world/states")),
     Role(OPERATOR,
          calls=(("hcg-store", ANY_VERB), ("sophia", ANY_VERB), ("hermes", ANY_VERB), ("validator", "health"),
-                ("talos", "observe"), ("talos", "reset"), ("talos", "load_scene"), ("talos", "push"),
-                ("talos", "health")),
+                *(("talos", v) for v in ("observe", "reset", "load_scene", "push", "disturb", "check_domain",
+                                         "health"))),
          subscribes=("sophia/progress", "hcg/changes", "world/states")),
 )
 """The roles of a LOGOS deployment: the five services and the operator."""

@@ -38,10 +38,12 @@ def wait_subscribed(bus_config, topic, deadline: float = 30.0) -> None:
     A publisher in a second session matches only once the subscription has propagated through the
     router, which is what a publisher in a service process needs too.
     """
-    from logos_shared import keys
+    from logos_shared import access, keys
     from logos_shared.bus import Bus
 
-    with Bus(bus_config) as probe:
+    # the probe publishes, so it comes as the role allowed to publish the topic
+    role = next(r.name for r in access.load_roles(bus_config.roles_file) if topic.name in r.publishes)
+    with Bus(bus_config, role=role) as probe:
         publisher = probe.session.declare_publisher(keys.event_key(topic.name))
         try:
             wait_until(lambda: publisher.matching_status.matching, deadline, f"a subscriber of {topic.name}")
