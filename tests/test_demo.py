@@ -94,8 +94,9 @@ def test_pick_and_place_demo(user):
     recording = re.search(r"recording written to (\S+\.rrd)", out).group(1)
     verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
-    assert query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name") == [
-        ["in(red_block, target_bin)"]]
+    held = {row[0] for row in query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) "
+                                          "RETURN s.name")}
+    assert held == {"in(red_block, target_bin)", "clear(red_block)"}
     done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
     assert done and {row[0] for row in done} == {"done"}
 
