@@ -10,11 +10,14 @@ from logos_shared.domain import Goal
 from logos_shared.messages import hermes
 from logos_shared.plans import Explanation, Plan
 
+PARSE_TIMEOUT_S = 30.0
+"""The first parse after the HCG changed reads hermes's world again from hcg-store."""
+
 
 def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False) -> Goal | None:
     """The goal a request asks for; None (with the reason printed) when hermes asks, declines or
     finds nothing. Below hermes's confidence threshold the user confirms, unless `assume_yes`."""
-    reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text))
+    reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text), timeout=PARSE_TIMEOUT_S)
     out.data(reply)
     if isinstance(reply, hermes.ParsedGoal):
         grounded = ", ".join(f"'{e.words}' → {e.node}" for e in reply.evidence if not e.node.startswith("template:"))
