@@ -49,7 +49,7 @@ def node_count(config) -> int:
 def test_a_consistent_domain_is_checked_then_loaded(stack):
     result = load("--domain", "pick_and_place")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "checked pick_and_place against talos: 5 skills, 5 sensors" in result.stdout
+    assert "checked pick_and_place against talos: 8 skills, 6 sensors" in result.stdout
 
 
 TELEPORT = """
@@ -87,6 +87,45 @@ def test_a_mismatched_domain_is_refused_and_nothing_is_loaded(stack, config, tmp
     assert expected.format(folder=folder) in result.stderr + result.stdout
     assert "nothing loaded" in result.stderr + result.stdout
     assert node_count(config) == before
+
+
+@pytest.mark.parametrize(("position", "expected"), [
+    ("logos:position_x -0.15 ; logos:position_y 0.15 ; logos:position_z 0.42",
+     "block blue_block and block red_block are in one place"),
+    ("logos:position_x 0.39 ; logos:position_y 0.15 ; logos:position_z 0.42",
+     "block blue_block at (0.39, 0.15, 0.42) is out of the gripper's reach"),
+], ids=["two-bodies-in-one-place", "unreachable-placement"])
+def test_a_domain_scene_that_cannot_be_built_is_refused(stack, config, tmp_path, position, expected):
+    folder = tmp_path / "pick_and_place"
+    shutil.copytree(default_domain_path(), folder)
+    scene = folder / "scene.ttl"
+    text = scene.read_text()
+    blue = "logos:position_x 0.0 ; logos:position_y 0.15 ; logos:position_z 0.42"
+    assert text.count(blue) == 1
+    scene.write_text(text.replace(blue, position))
+    before = node_count(config)
+    result = load("--domain", str(folder))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert f"{scene}: {expected}" in result.stderr
+    assert node_count(config) == before
+
+
+def test_a_scene_file_with_two_bodies_in_one_place_is_refused(stack, tmp_path):
+    bad = tmp_path / "crowded.toml"
+    bad.write_text("""
+[[blocks]]
+name = "red_block"
+pose = { position = [-0.15, 0.10, 0.42] }
+
+[[blocks]]
+name = "blue_block"
+pose = { position = [-0.14, 0.11, 0.42] }
+""")
+    result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "scene", "load", str(bad)],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert f"{bad}:" in result.stderr and "block blue_block and block red_block are in one place" in result.stderr
+    assert "nothing loaded" in result.stderr
 
 
 def test_an_unknown_domain_names_the_known_ones(stack):

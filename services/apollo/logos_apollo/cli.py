@@ -105,6 +105,12 @@ def cmd_ontology_load(args, out: Output) -> int:
     return EXIT_OK
 
 
+def _scenarios():
+    from logos_apollo.demo import SCENARIOS
+
+    return SCENARIOS
+
+
 def _bus():
     from logos_shared.bus import Bus
 
@@ -237,6 +243,7 @@ def cmd_plans(args, out: Output) -> int:
 
 
 def cmd_scene_load(args, out: Output) -> int:
+    from logos_shared.errors import BadRequest
     from logos_shared.messages import talos
     from logos_shared.world import SceneSpec
 
@@ -248,8 +255,12 @@ def cmd_scene_load(args, out: Output) -> int:
     except (OSError, msgspec.DecodeError) as exc:
         out.error(f"cannot read the scene {path}: {exc}")
         return EXIT_USAGE
-    with _bus() as bus:
-        obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(scene=scene), timeout=60)
+    try:
+        with _bus() as bus:
+            obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(scene=scene), timeout=60)
+    except BadRequest as exc:
+        out.error(f"{path}: {exc.message}; nothing loaded")
+        return EXIT_FAILED
     out.data(obs)
     out.say(f"scene loaded: {', '.join(sorted(obs.state.poses))}")
     out.say("facts: " + ", ".join(map(str, obs.state.facts)))
@@ -287,7 +298,7 @@ def build_parser() -> argparse.ArgumentParser:
     load.set_defaults(run=cmd_ontology_load)
     demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
     demo.add_argument("--scenario", default="pick-and-place",
-                      choices=["pick-and-place", "obstacle", "surprise", "impossible", "service-down"])
+                      choices=sorted(_scenarios()))
     demo.add_argument("--formal", action="store_true", help="send the formal goal, not the sentence")
     demo.set_defaults(run=cmd_demo)
     for name, fn, text in (("goal", cmd_goal, "understand a request and achieve it, with live progress"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -28,6 +29,8 @@ PILLAR = records.EntityView(
 """The obstacle of the obstacle scenario."""
 
 GOAL_TIMEOUT_S = 120.0
+#: hermes re-reads the world after the HCG changed (a set-up goal), which takes a while on a busy machine.
+PARSE_TIMEOUT_S = 30.0
 TALOS_EXIT_TIMEOUT_S = 30.0
 
 
@@ -41,6 +44,10 @@ class Scenario:
     disturbance: talos.Disturb | None = None
     """Armed in talos before the goal: it fires right after the step it names, whatever the timing."""
     domain: str = "pick_and_place"
+    setup: str = ""
+    """A formal goal achieved first, through the physics (the start the scenario needs: a tower to take apart)."""
+    expect: str = ""
+    """Formal facts talos's observation must show at the end, beside sophia's "achieved"."""
 
 
 REACHED_RED_BLOCK = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
@@ -56,6 +63,13 @@ SCENARIOS = {
                  "put the red block in the bin", "in(red_block, target_bin)",
                  disturbance=talos.Disturb(after=REACHED_RED_BLOCK,
                                            push=talos.Push(body="red_block", displacement=(0.12, 0.0)))),
+        Scenario("tower", "the Sussman anomaly: with the green block on the red one, build red on blue on green",
+                 "put the red block on the blue block and the blue block on the green block",
+                 "on(red_block, blue_block); on(blue_block, green_block)",
+                 setup="on(green_block, red_block)", expect="on(red_block, blue_block); on(blue_block, green_block)"),
+        Scenario("fill-bin", "every block into the bin, side by side", "put all the blocks in the bin",
+                 "in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)",
+                 expect="in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)"),
         Scenario("impossible", "a goal no process can cause", "put the table in the bin",
                  "in(table, target_bin)", expect_achieved=False),
         Scenario("service-down", "talos stops mid-plan, then comes back", "put the red block in the bin",
@@ -112,7 +126,7 @@ class Demo:
         if self.use_language and bus.alive("hermes"):
             from logos_apollo.language import understand
 
-            goal = understand(bus, scenario.request, self.out)
+            goal = understand(bus, scenario.request, self.out, timeout=PARSE_TIMEOUT_S)
             if goal is not None:
                 return goal
         self.out.say(f"goal (formal): {scenario.formal}")
@@ -123,6 +137,8 @@ class Demo:
         self.ensure_running()
         with Bus(self.config.bus) as bus:
             self.prepare(bus, scenario)
+            if scenario.setup and not self._set_up(bus, scenario):
+                return False
             self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
             self.out.say(f'request: "{scenario.request}"')
             goal = self.goal_for(bus, scenario)
@@ -131,7 +147,30 @@ class Demo:
             outcome = self._follow(bus, goal, scenario)
             if scenario.name == "service-down":
                 return self._after_talos_restart(bus, goal, outcome)
-            return outcome == "achieved" if scenario.expect_achieved else outcome == "failed"
+            if not scenario.expect_achieved:
+                return outcome == "failed"
+            return outcome == "achieved" and self._physics_shows(bus, scenario.expect)
+
+    def _set_up(self, bus: Bus, scenario: Scenario) -> bool:
+        """Achieve the scenario's starting state through the physics."""
+        self.out.say(f"[bold]setting up[/]: {scenario.setup}")
+        setup = dataclasses.replace(scenario, request=scenario.setup, disturbance=None)
+        if self._follow(bus, parse_goal(scenario.setup), setup) != "achieved":
+            self.out.error(f"the set-up {scenario.setup} was not achieved")
+            return False
+        return self._physics_shows(bus, scenario.setup)
+
+    def _physics_shows(self, bus: Bus, expect: str) -> bool:
+        """Talos's observation holds every fact of ``expect`` (nothing to check when empty)."""
+        if not expect:
+            return True
+        observed = set(bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state.facts)
+        missing = [f for f in parse_goal(expect).facts if f not in observed]
+        if missing:
+            self.out.error("the physics does not show " + ", ".join(map(str, missing)))
+            return False
+        self.out.say("the physics shows " + ", ".join(map(str, parse_goal(expect).facts)))
+        return True
 
     def _follow(self, bus: Bus, goal: Goal, scenario: Scenario) -> str:
         outcome = "unknown"

@@ -21,11 +21,13 @@ from logos_shared.ontology import load_domain
 
 
 class DomainMismatch(BadRequest):
-    """The domain's schemas or predicates and talos's skills or sensors disagree."""
+    """The domain's schemas or predicates and talos's skills or sensors disagree, or its default scene
+    cannot be built (bodies in one place, out of reach)."""
 
     def __init__(self, domain: str, problems: tuple[str, ...]) -> None:
         lines = "\n  ".join(problems)
-        super().__init__(f"the domain {domain} does not match its skills; nothing loaded:\n  {lines}",
+        super().__init__(f"the domain {domain} does not fit talos's skills, sensors or physics; nothing loaded:"
+                         f"\n  {lines}",
                          domain=domain, problems="; ".join(problems))
         self.problems = problems
 
@@ -61,7 +63,10 @@ def check(bus: Bus, name: str, folder: DomainFolder | None, change: GraphChange)
     """Talos's verdict on the domain's schemas and predicates; raises `DomainMismatch` on any problem."""
     model = records.domain_model(change.upsert_nodes, change.upsert_rels, name)
     source = str(folder.path) if folder is not None else name
-    checked = bus.call(talos.CHECK_DOMAIN, talos.CheckDomain(domain=name, model=model, source=source), timeout=30)
+    scene_file = folder.scene_file if folder is not None else None
+    request = talos.CheckDomain(domain=name, model=model, source=source, scene_nodes=change.upsert_nodes,
+                                scene_rels=change.upsert_rels, scene_source=str(scene_file or source))
+    checked = bus.call(talos.CHECK_DOMAIN, request, timeout=30)
     if checked.problems:
         raise DomainMismatch(name, checked.problems)
     return checked

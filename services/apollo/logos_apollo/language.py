@@ -11,10 +11,11 @@ from logos_shared.messages import hermes
 from logos_shared.plans import Explanation, Plan
 
 
-def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False) -> Goal | None:
+def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False,
+               timeout: float | None = None) -> Goal | None:
     """The goal a request asks for; None (with the reason printed) when hermes asks, declines or
     finds nothing. Below hermes's confidence threshold the user confirms, unless `assume_yes`."""
-    reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text))
+    reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text), timeout=timeout)
     out.data(reply)
     if isinstance(reply, hermes.ParsedGoal):
         grounded = ", ".join(f"'{e.words}' → {e.node}" for e in reply.evidence if not e.node.startswith("template:"))

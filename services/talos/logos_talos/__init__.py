@@ -6,9 +6,10 @@ Layers (no bus code here):
 - ``sensing``: names resolved to MuJoCo ids (``Layout``) and facts derived by the sensors (``observe``);
 - ``controllers``: step validation and the runner of skills (motion primitives, execution monitors);
 - ``skills``: one module per domain, its skills registered by schema name and its sensors by predicate;
+- ``placement``: a scene's bodies checked before a world is built (none in one place, all within reach);
 - ``world``: ``World`` — observe, execute, simulate on a copy, snapshot/restore, external pushes;
 - ``recording``: ``Recorder`` — Rerun recordings of executed and imagined worlds;
-- ``scenarios``: ready-made plans and scene variants.
+- ``scenarios``: the default scene (the domain's ``scene.ttl``), ready-made plans and scene variants.
 """
 
 import os

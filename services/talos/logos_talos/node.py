@@ -30,6 +30,7 @@ from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
 from logos_shared.world import SceneSpec
 from logos_talos.scenarios import default_scene
+from logos_talos.placement import placement_problems
 from logos_talos.scene_from_graph import graph_scene
 from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World
@@ -245,8 +246,20 @@ class TalosNode(Node):
         except NoSkills as exc:
             return msg.DomainChecked(domain=req.domain, problems=(str(exc),))
         problems = check_domain(req.model, skills, req.source or f"the domain {req.domain}")
+        if req.scene_nodes:
+            problems += self._scene_problems(req)
         return msg.DomainChecked(domain=req.domain, problems=tuple(problems), skills=tuple(sorted(skills.skills)),
                                  sensors=tuple(sorted(skills.sensors)))
+
+    @staticmethod
+    def _scene_problems(req: msg.CheckDomain) -> list[str]:
+        """What keeps the domain's default scene from being built, each naming its file and body."""
+        source = req.scene_source or "the domain's scene"
+        try:
+            scene = graph_scene(req.scene_nodes, req.scene_rels).scene
+        except BadRequest as exc:
+            return [f"{source}: {exc.message}"]
+        return [f"{source}: {problem}" for problem in placement_problems(scene)]
 
     def _push(self, req: msg.Push) -> msg.Observation:
         with self._lock:

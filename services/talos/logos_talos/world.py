@@ -17,6 +17,7 @@ import numpy as np
 from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome, validated
 from logos_talos.controllers import Tick, run_step
 from logos_talos.model import build_model
+from logos_talos.placement import placement_problems
 from logos_talos.scenarios import default_scene
 from logos_talos.sensing import Layout, observe
 
@@ -67,8 +68,15 @@ class World:
     # ------------------------------------------------------------------------------ set-up
 
     def load(self, scene: SceneSpec) -> ObservedState:
-        """Build the world from a scene (validated first) and put it in its initial state."""
-        self.scene = validated(scene)
+        """Build the world from a scene (validated first) and put it in its initial state.
+
+        Raises ``ValueError`` naming the bodies when two share one place or one is out of reach.
+        """
+        scene = validated(scene)
+        problems = placement_problems(scene)
+        if problems:
+            raise ValueError("; ".join(problems))
+        self.scene = scene
         self.model = build_model(self.scene)
         self.data = mujoco.MjData(self.model)
         self._scratch = mujoco.MjData(self.model)

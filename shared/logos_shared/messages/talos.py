@@ -15,6 +15,7 @@ from typing import Annotated, Literal
 import msgspec
 
 from logos_shared.domain import DomainModel
+from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
 from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
 
@@ -105,6 +106,11 @@ class CheckDomain(Message, tag="check_domain"):
     domain: str
     model: DomainModel
     source: str = ""
+    #: the domain's default scene as records (its Entity nodes and IS_A links), checked for bodies in
+    #: one place and bodies out of reach; ``scene_source`` names its file.
+    scene_nodes: tuple[NodeRecord, ...] = ()
+    scene_rels: tuple[RelRecord, ...] = ()
+    scene_source: str = ""
 
 
 class DomainChecked(Message, tag="domain_checked"):

@@ -1,0 +1,65 @@
+"""Where a scene puts its bodies, checked before the world is built: no two bodies in one place, and
+every block and bin where the gripper can reach it.
+
+Boxes are compared axis-aligned (blocks, bins and obstacles stand upright on the table); a block inside
+a bin's inner volume is in it, not in its walls.
+"""
+
+from __future__ import annotations
+
+from logos_shared.world import SceneSpec
+
+#: bodies may touch; they overlap when one goes this far into the other on every axis, metres.
+OVERLAP = 0.001
+
+
+def _box(centre: tuple[float, float, float], size: tuple[float, float, float]) -> tuple[tuple[float, ...], ...]:
+    return tuple((c - s / 2, c + s / 2) for c, s in zip(centre, size))
+
+
+def _overlap(a, b) -> bool:
+    return all(lo_a < hi_b - OVERLAP and lo_b < hi_a - OVERLAP for (lo_a, hi_a), (lo_b, hi_b) in zip(a, b))
+
+
+def _inside(inner, outer) -> bool:
+    return all(lo_o - OVERLAP <= lo_i and hi_i <= hi_o + OVERLAP for (lo_i, hi_i), (lo_o, hi_o) in zip(inner, outer))
+
+
+def placement_problems(scene: SceneSpec) -> list[str]:
+    """One line per body that shares its place with another, sits inside the table, or is out of reach."""
+    problems: list[str] = []
+    boxes: list[tuple[str, str, tuple]] = []
+    for b in scene.blocks:
+        boxes.append(("block", b.name, _box(b.pose.position, b.size)))
+    for o in scene.obstacles:
+        boxes.append(("obstacle", o.name, _box(o.pose.position, o.size)))
+    inner_of: dict[str, tuple] = {}
+    for b in scene.bins:
+        x, y, z = b.pose.position
+        boxes.append(("bin", b.name, _box((x, y, z + b.size[2] / 2), b.size)))
+        hx, hy = b.inner_half_extents
+        inner_of[b.name] = ((x - hx, x + hx), (y - hy, y + hy), (b.floor_top_z, z + b.size[2] + 1.0))
+    boxes.sort(key=lambda entry: (entry[1], entry[0]))  # pairs named in the order of their names
+    for i, (kind_a, a, box_a) in enumerate(boxes):
+        for kind_b, b, box_b in boxes[i + 1:]:
+            if not _overlap(box_a, box_b):
+                continue
+            if kind_b == "bin" and kind_a == "block" and _inside(box_a, inner_of[b]):
+                continue
+            if kind_a == "bin" and kind_b == "block" and _inside(box_b, inner_of[a]):
+                continue
+            where = tuple(round((max(p[0], q[0]) + min(p[1], q[1])) / 2, 3) for p, q in zip(box_a, box_b))
+            problems.append(f"{kind_a} {a} and {kind_b} {b} are in one place (around {where})")
+    top = scene.table.top_z
+    for kind, name, box in boxes:
+        if box[2][0] < top - OVERLAP:
+            problems.append(f"{kind} {name} reaches {top - box[2][0]:.3f} m into the table (its bottom is at "
+                            f"{box[2][0]:.3f}, the table top at {top:.3f})")
+    lo, hi = scene.gripper.reach_min, scene.gripper.reach_max
+    for b in scene.blocks:
+        if any(not (lo_a <= p <= hi_a) for lo_a, p, hi_a in zip(lo, b.pose.position, hi)):
+            problems.append(f"block {b.name} at {b.pose.position} is out of the gripper's reach {lo} .. {hi}")
+    for b in scene.bins:
+        if any(not (lo_a <= p <= hi_a) for lo_a, p, hi_a in zip(lo[:2], b.pose.position[:2], hi[:2])):
+            problems.append(f"bin {b.name} at {b.pose.position} is out of the gripper's reach {lo} .. {hi}")
+    return problems
