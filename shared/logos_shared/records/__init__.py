@@ -24,6 +24,7 @@ from logos_shared.records.entities import (
     entities,
     entity_records,
     entity_view,
+    scope_of,
     uuids_by_name,
     words_of,
 )
@@ -57,6 +58,6 @@ __all__ = [
     "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "StoredPlan", "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
     "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "plan_header",
-    "plan_headers", "plan_node", "step_node", "schema_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",
+    "plan_headers", "plan_node", "step_node", "schema_of", "scope_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",
     "status_change", "step_uuid", "stored_plan", "uuids_by_name", "words_of",
 ]
