@@ -58,7 +58,7 @@ ROLES: tuple[Role, ...] = (
     Role(OPERATOR,
          calls=(("hcg-store", ANY_VERB), ("sophia", ANY_VERB), ("hermes", ANY_VERB), ("validator", "health"),
                 ("talos", "observe"), ("talos", "reset"), ("talos", "load_scene"), ("talos", "push"),
-                ("talos", "health")),
+                ("talos", "check_domain"), ("talos", "health")),
          subscribes=("sophia/progress", "hcg/changes", "world/states")),
 )
 """The roles of a LOGOS deployment: the five services and the operator."""
