@@ -27,7 +27,8 @@ ENDPOINT_KEYS = {
     "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
     "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
     "logos/talos/execute", "logos/talos/health", "logos/talos/load_scene", "logos/talos/observe",
-    "logos/talos/push", "logos/talos/reset", "logos/talos/simulate",
+    "logos/talos/push", "logos/talos/reset", "logos/talos/simulate", "logos/talos/check_domain",
+    "logos/talos/disturb",
     "logos/validator/health", "logos/validator/validate_change", "logos/validator/validate_plan",
 }
 """The bus contract, stated: adding, renaming or dropping an endpoint is a change made here on purpose."""

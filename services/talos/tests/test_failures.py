@@ -87,7 +87,12 @@ def test_a_disturbance_during_transfer_is_reported_as_a_drop():
 def test_a_block_beyond_reach_is_unreachable_before_moving():
     scene = default_scene()
     top = scene.table.top_z
-    world = World(with_block(scene, "red_block", pose=Pose((0.38, 0.05, top + 0.02))))
+    with pytest.raises(ValueError, match="red_block .* is out of the gripper's reach"):
+        World(with_block(scene, "red_block", pose=Pose((0.38, 0.05, top + 0.02))))  # refused as a scene
+    world = World(scene)  # a block that got there (slid, pushed) is unreachable for the step
+    info = world.layout.blocks["red_block"]
+    world.data.qpos[info.qpos:info.qpos + 3] = (0.38, 0.05, top + 0.02)
+    world.restore(world.snapshot())
     before = world.snapshot()
     outcome = world.execute(pick_and_place()[0])
     assert isinstance(outcome.failure, Unreachable)

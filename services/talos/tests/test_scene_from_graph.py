@@ -121,7 +121,7 @@ def test_malformed_entities_give_a_typed_error_naming_entity_and_property(domain
 def test_obstacles_need_a_size_and_unknown_types_are_left_out_with_a_reason(domain):
     nodes, rels = domain
     obstacle, cup = "3f0c1b8e-6a55-4c2e-9d7a-1b2c3d4e5f60", "3f0c1b8e-6a55-4c2e-9d7a-1b2c3d4e5f61"
-    wall = NodeRecord(obstacle, ("Entity",), {"name": "wall", "position_x": 0.02, "position_y": 0.05,
+    wall = NodeRecord(obstacle, ("Entity",), {"name": "wall", "position_x": 0.025, "position_y": -0.025,
                                              "size_x": 0.04, "size_y": 0.25, "size_z": 0.25})
     mug = NodeRecord(cup, ("Entity",), {"name": "mug", "position_x": 0.1, "position_y": 0.1})
     more_rels = rels + (RelRecord("IS_A", obstacle, concept(nodes, "Obstacle").uuid),
