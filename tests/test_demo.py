@@ -94,8 +94,8 @@ def test_pick_and_place_demo(user):
     recording = re.search(r"recording written to (\S+\.rrd)", out).group(1)
     verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
-    assert query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name") == [
-        ["in(red_block, target_bin)"]]
+    states = query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name")
+    assert sorted(row[0] for row in states) == ["clear(red_block)", "in(red_block, target_bin)"]
     done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
     assert done and {row[0] for row in done} == {"done"}
 

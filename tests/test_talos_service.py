@@ -247,7 +247,7 @@ REACHED_RED = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
 
 
 def test_an_armed_push_fires_once_right_after_the_matching_step(world):
-    push = talos.Push(body="red_block", displacement=(0.12, 0.0))
+    push = talos.Push(body="red_block", displacement=(-0.12, 0.0))  # away from the blue block
     with pytest.raises(BadRequest, match="at most one of push and stop"):
         world.call(talos.DISTURB, talos.Disturb(after=REACHED_RED, push=push, stop=True), timeout=CALL)
     with pytest.raises(NotFound):
@@ -259,7 +259,7 @@ def test_an_armed_push_fires_once_right_after_the_matching_step(world):
     # the matching step: its outcome observes the block pushed away from the gripper
     reached = execute(world, pick_and_place()[0])
     assert reached.success, reached.failure
-    assert reached.observed.poses["red_block"].position[0] == pytest.approx(x0 + 0.12, abs=0.01)
+    assert reached.observed.poses["red_block"].position[0] == pytest.approx(x0 - 0.12, abs=0.01)
     assert not reached.observed.holds("arm_at(gripper, red_block)")
     # it fired once: the world stays as the push left it
     assert observe(world).poses["red_block"].position == pytest.approx(

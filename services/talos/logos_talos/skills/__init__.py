@@ -93,30 +93,26 @@ class SkillSet:
 
         return register
 
-    @property
-    def skills(self) -> dict[str, Skill]:
-        out: dict[str, Skill] = {}
+    def _merged(self, attr: str) -> dict:
+        """One of the registries with those of the imported sets under it (own entries win)."""
+        out: dict = {}
         for imp in self.imports:
-            out.update(imp.skills)
-        out.update(self._skills)
+            out.update(getattr(imp, attr.lstrip("_")))
+        out.update(getattr(self, attr))
         return out
 
     @property
+    def skills(self) -> dict[str, Skill]:
+        return self._merged("_skills")
+
+    @property
     def sensors(self) -> dict[str, Sensor]:
-        out: dict[str, Sensor] = {}
-        for imp in self.imports:
-            out.update(imp.sensors)
-        out.update(self._sensors)
-        return out
+        return self._merged("_sensors")
 
     @property
     def kinds(self) -> dict[str, tuple[str, ...]]:
         """Parameter type -> the entity types of a scene that may bind it (a type binds itself)."""
-        out: dict[str, tuple[str, ...]] = {}
-        for imp in self.imports:
-            out.update(imp.kinds)
-        out.update(self._kinds)
-        return out
+        return self._merged("_kinds")
 
     def accepts(self, param_type: str, entity_type: str) -> bool:
         return entity_type == param_type or entity_type in self.kinds.get(param_type, ())
