@@ -24,6 +24,16 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
+def user_env(home: Path, **extra: str) -> dict[str, str]:
+    """The environment of a user with their own home and private ports, as the demo tests run it."""
+    env = dict(os.environ)
+    for key in ("LOGOS_NEO4J_URI", "LOGOS_NEO4J_PASSWORD"):
+        env.pop(key, None)
+    env.update(LOGOS_HOME=str(home), LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", **extra)
+    return env
+
+
 @pytest.fixture(scope="session")
 def stack_env(tmp_path_factory) -> dict[str, str]:
     """Environment for every process of the test stack: a private home and private ports."""

@@ -5,7 +5,6 @@ and the HCG, not from the narration."""
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
@@ -16,18 +15,13 @@ from logos_shared.config import load_config
 from logos_shared.facts import Fact
 from logos_shared.messages import talos
 
-from conftest import free_port
+from conftest import user_env
 
 
 @pytest.fixture(scope="module")
 def user(tmp_path_factory):
     """Environment of a user with a fresh home; the stack is stopped at the end."""
-    env = dict(os.environ)
-    for key in ("LOGOS_NEO4J_URI", "LOGOS_NEO4J_PASSWORD"):
-        env.pop(key, None)
-    env.update(LOGOS_HOME=str(tmp_path_factory.mktemp("domains-home")),
-               LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
-               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", LOGOS_TALOS_RECORD="0")
+    env = user_env(tmp_path_factory.mktemp("domains-home"), LOGOS_TALOS_RECORD="0")
     yield env
     logos(env, "down")
 
