@@ -111,6 +111,33 @@ def hcg_services(config, router, neo4j_server):
         proc.stop()
 
 
+MILVUS_PYTHON = TESTS.parent / ".venv-milvus" / "bin" / "python"
+
+
+@pytest.fixture(scope="session")
+def milvus_server(tmp_path_factory) -> str:
+    """A Milvus standalone server (PyPI `milvus`, in .venv-milvus) on a private port; yields its URI."""
+    if not MILVUS_PYTHON.exists():
+        pytest.fail(f"{MILVUS_PYTHON} is missing: run scripts/setup")
+    base = tmp_path_factory.mktemp("milvus-server")
+    log = base / "wrapper.log"
+    with open(log, "ab") as out:
+        proc = subprocess.Popen([str(MILVUS_PYTHON), str(TESTS / "support" / "milvus_server.py"), str(base),
+                                 str(free_port())], stdout=out, stderr=subprocess.STDOUT)
+    try:
+        ready = base / "ready"
+        wait_until(ready.exists, 300, "the Milvus server ready",
+                   abort=lambda: proc.poll() is not None and f"it exited:\n{log.read_text()}")
+        yield ready.read_text().strip()
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.fixture()
 def lonely(config, monkeypatch):
     """A second, private Zenoh network (its own router, no services): to start one service alone on it.

@@ -1,5 +1,8 @@
-"""The Hybrid Causal Graph across processes: hcg-store on the real Neo4j and Milvus Lite, the validator
-guarding every commit, `logos ontology load`, typed reads and semantic search."""
+"""The Hybrid Causal Graph across processes: hcg-store on the real Neo4j, the validator guarding every
+commit, `logos ontology load`, typed reads and semantic search.
+
+Every test runs twice: with hcg-store on Milvus Lite and on a Milvus standalone server started for
+the tests (``milvus_server``), each time on a private bus of its own."""
 
 from __future__ import annotations
 
@@ -8,16 +11,69 @@ import sys
 import threading
 import time
 import uuid as uuid_mod
+from dataclasses import dataclass
+from pathlib import Path
 
 import neo4j
 import pytest
 
+from logos_apollo.supervisor import start_router, stop_pid
+from logos_shared.bus import Bus
+from logos_shared.config import Config, load_config
 from logos_shared.errors import BadRequest, NotFound, Timeout, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.ontology import default_domain_path, load_domain
 from support.waiting import wait_until
+
+
+PDDL = Path(__file__).resolve().parent / "data" / "pddl"
+
+
+@dataclass
+class Backend:
+    name: str
+    milvus_uri: str
+    config: Config
+    """The private bus's configuration (Neo4j is the session's)."""
+    services: dict
+
+
+@pytest.fixture(scope="module", params=["lite", "server"])
+def backend(request, config, neo4j_server, tmp_path_factory):
+    """The validator and hcg-store, with Milvus Lite or the Milvus server behind it, on a private bus."""
+    from conftest import ServiceProcess, _wait_present, free_port
+
+    uri = (str(tmp_path_factory.mktemp("milvus-lite") / "milvus.db") if request.param == "lite"
+           else request.getfixturevalue("milvus_server"))
+    logs = config.home_path / "logs" / f"hcg-{request.param}"
+    with pytest.MonkeyPatch.context() as env:
+        env.setenv("LOGOS_ZENOH_ENDPOINT", f"tcp/127.0.0.1:{free_port()}")
+        env.setenv("LOGOS_MILVUS_URI", uri)
+        private = load_config()
+        router = start_router(private, logs / "router.log")
+        started = {}
+        try:
+            for service, module in (("validator", "logos_validator.node"), ("hcg-store", "logos_hcg_store.node")):
+                started[service] = ServiceProcess(["-m", module], logs / f"{service}.log")
+                _wait_present(private, service, started[service])
+            yield Backend(request.param, uri, private, started)
+        finally:
+            for proc in reversed(list(started.values())):
+                proc.stop()
+            stop_pid(router.pid, router.marker)
+
+
+@pytest.fixture(scope="module")
+def hcg_services(backend):
+    return backend.services
+
+
+@pytest.fixture()
+def bus(backend):
+    with Bus(backend.config.bus) as b:
+        yield b
 
 
 def uid() -> str:
@@ -176,7 +232,7 @@ def test_resync_repairs_drift(config, bus, loaded):
         bus.call(hcg.RESYNC, hcg.Resync(), timeout=120)
 
 
-def test_commit_without_the_validator_writes_nothing(config, bus, loaded, hcg_services):
+def test_commit_without_the_validator_writes_nothing(config, backend, bus, loaded, hcg_services):
     validator = hcg_services["validator"]
     validator.stop()
     try:
@@ -189,7 +245,7 @@ def test_commit_without_the_validator_writes_nothing(config, bus, loaded, hcg_se
         from conftest import ServiceProcess, _wait_present
 
         hcg_services["validator"] = ServiceProcess(["-m", "logos_validator.node"], validator.log)
-        _wait_present(config, "validator", hcg_services["validator"])
+        _wait_present(backend.config, "validator", hcg_services["validator"])
 
 
 def graph_dump(config) -> tuple[list, list]:
@@ -262,7 +318,8 @@ def test_query_refuses_files_urls_procedures_and_administration(bus, loaded, att
         bus.call(hcg.QUERY, hcg.Query(cypher=attack))
 
 
-def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, bus, loaded):
+def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, backend, bus, loaded):
+    run_once(backend)
     with pytest.raises(Timeout):
         bus.call(hcg.QUERY, hcg.Query(cypher=SLOW_QUERY, timeout_s=1.0), timeout=30)
     outcomes: list = []
@@ -310,27 +367,122 @@ def test_concurrent_commits_do_not_corrupt_each_other(config, bus, loaded):
         assert bus.call(hcg.GET_NODE, hcg.GetNode(uuid=node.uuid)).node.properties == node.properties
 
 
-def test_restart_loses_nothing_and_a_second_store_is_refused(config, bus, loaded, hcg_services):
+def restart_store(backend) -> None:
     from conftest import ServiceProcess, _wait_present
 
-    kept = NodeRecord(uid(), ("Concept",), {"name": "Kettle", "description": "a kettle for boiling water"})
+    backend.services["hcg-store"].stop()
+    backend.services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], backend.services["hcg-store"].log)
+    _wait_present(backend.config, "hcg-store", backend.services["hcg-store"])
+
+
+def test_restart_loses_nothing(config, backend, bus, loaded):
+    # the text names the backend: the other backend's run left its own kettle in the shared Neo4j
+    kept = NodeRecord(uid(), ("Concept",), {"name": "Kettle", "description": f"a kettle, kept over a {backend.name} restart"})
     assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(kept,))), timeout=30), hcg.Committed)
+    before = graph_dump(config)
+    restart_store(backend)
+    assert graph_dump(config) == before
+    hits = bus.call(hcg.SEARCH, hcg.Search(text=f"kettle. a kettle, kept over a {backend.name} restart", limit=1)).hits
+    assert hits[0].uuid == kept.uuid
+
+
+def test_a_second_store_on_one_milvus_lite_folder_is_refused(config, backend, loaded):
+    from conftest import ServiceProcess
+
+    if backend.name != "lite":
+        pytest.skip("a Milvus server takes any number of clients: only Milvus Lite's folder lock refuses a second store")
     second = ServiceProcess(["-m", "logos_hcg_store.node"], config.home_path / "logs" / "hcg-store-second.log")
     assert second.proc.wait(120) == 1
     assert "is another hcg-store running?" in second.log.read_text()
     second.stop()
 
-    before = graph_dump(config)
-    hcg_services["hcg-store"].stop()
-    hcg_services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], hcg_services["hcg-store"].log)
-    _wait_present(config, "hcg-store", hcg_services["hcg-store"])
-    assert graph_dump(config) == before
-    hits = bus.call(hcg.SEARCH, hcg.Search(text="kettle", limit=1)).hits
-    assert hits[0].uuid == kept.uuid
+
+def import_blocks(bus) -> tuple[str, set[str]]:
+    """Commit the IPC problem BLOCKS-4-0 in its own scope: (the scope, the uuids of its objects)."""
+    from logos_sophia import pddl_import
+    from logos_sophia.planning import pddl
+
+    problem = pddl.parse_problem((PDDL / "blocks" / "probBLOCKS-4-0.pddl").read_text())
+    model, goal = pddl.to_model(pddl.parse_domain((PDDL / "blocks" / "domain.pddl").read_text()), problem)
+    scope = pddl_import.scope_of(model, problem.name)
+    change, _ = pddl_import.import_change(model, goal, scope)
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=60), hcg.Committed)
+    return scope, {n.uuid for n in change.upsert_nodes if "Entity" in n.labels}
 
 
-def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):
+def test_search_is_scoped(bus, loaded):
+    scope, objects = import_blocks(bus)
+    world = bus.call(hcg.SEARCH, hcg.Search(text="block", limit=30, labels=("Entity",))).hits
+    assert {"red_block", "blue_block", "green_block"} <= {h.name for h in world}
+    assert all(h.scope == "" for h in world) and not objects & {h.uuid for h in world}
+
+    imported = bus.call(hcg.SEARCH, hcg.Search(text="block", limit=30, labels=("Entity",),
+                                               scope=hcg.PddlScope(name=scope))).hits
+    assert {h.uuid for h in imported} == objects and all(h.scope == scope for h in imported)
+
+    everywhere = bus.call(hcg.SEARCH, hcg.Search(text="block", limit=100, labels=("Entity",),
+                                                 scope=hcg.AllScopes())).hits
+    assert objects <= {h.uuid for h in everywhere} and {h.uuid for h in world} <= {h.uuid for h in everywhere}
+    unknown = bus.call(hcg.SEARCH, hcg.Search(text="block", scope=hcg.PddlScope(name="pddl:none/such"))).hits
+    assert unknown == ()
+
+
+def test_search_labels_take_in_subclasses(bus, loaded):
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="grasp the block", limit=10, labels=("Process",))).hits
+    assert "Grasp" in {h.name for h in hits}
+    assert all("Process" in h.labels for h in hits)
+
+
+def test_a_scope_selector_that_is_not_one_is_refused(bus, loaded):
+    with pytest.raises(BadRequest) as info:
+        bus.call(hcg.SEARCH, hcg.Search(text="block", scope=hcg.PddlScope(name='pddl:x" or scope != "')))
+    assert info.value.detail["path"] == "$.scope.name"
+
+
+OLD_LAYOUT = """
+import sys
+from pymilvus import DataType, MilvusClient
+uri, name, stray = sys.argv[1:]
+client = MilvusClient(uri)
+if client.has_collection(name):
+    client.drop_collection(name)
+schema = MilvusClient.create_schema(auto_id=False, enable_dynamic_field=False)
+schema.add_field("uuid", DataType.VARCHAR, is_primary=True, max_length=64)
+schema.add_field("name", DataType.VARCHAR, max_length=512)
+schema.add_field("labels", DataType.VARCHAR, max_length=512)
+schema.add_field("embedding", DataType.FLOAT_VECTOR, dim=512)
+index = client.prepare_index_params()
+index.add_index("embedding", index_type="FLAT", metric_type="COSINE")
+client.create_collection(name, schema=schema, index_params=index)
+client.insert(name, [{"uuid": stray, "name": "stale_teapot", "labels": "Entity", "embedding": [1.0] + [0.0] * 511}])
+client.close()
+"""
+
+
+def test_an_index_of_the_previous_layout_is_rebuilt_from_neo4j(backend, bus, loaded):
+    """A home made by the previous version (labels as one string, a FLAT index) opens: the index is
+    made anew and re-embedded from Neo4j, and what only the old index held is gone."""
+    stray = uid()
+    backend.services["hcg-store"].stop()
+    subprocess.run([sys.executable, "-c", OLD_LAYOUT, backend.milvus_uri, backend.config.milvus.collection, stray],
+                   check=True, timeout=120)
+    restart_store(backend)
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="the red block", limit=3, labels=("Entity",))).hits
+    assert hits[0].name == "red_block" and hits[0].scope == ""
+    everything = bus.call(hcg.SEARCH, hcg.Search(text="stale teapot", limit=100, scope=hcg.AllScopes())).hits
+    assert stray not in {h.uuid for h in everything}
+
+
+def run_once(backend) -> None:
+    """For a test of Neo4j's side alone: it runs with one Milvus backend."""
+    if backend.name != "lite":
+        pytest.skip("tests Neo4j's side only: run with Milvus Lite")
+
+
+def test_neo4j_down_is_a_typed_error(config, backend, bus, loaded, neo4j_server):
     from logos_apollo.supervisor import start_neo4j, stop_pid
+
+    run_once(backend)
 
     red = entity_uuid(loaded, "red_block")
     stop_pid(neo4j_server.pid, neo4j_server.marker)

@@ -45,7 +45,8 @@ class HcgStoreNode(Node):
             raise Unavailable(f"cannot reach Neo4j at {uri}: {exc}", uri=uri) from exc
         store = GraphStore(self.driver, self.config.neo4j.database, load_ontology())
         store.ensure_schema()
-        self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
+        self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder(),
+                                   store.ontology)
         self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
         hcg = self.hcg
         if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds

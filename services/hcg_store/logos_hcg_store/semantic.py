@@ -1,28 +1,38 @@
 """Semantic search over the HCG: node texts embedded offline, stored in Milvus (Lite by default).
 
 One collection holds a row per named node: its uuid, name, scope (empty for the agent's own world),
-labels (with their superclasses, so a search for ``Process`` finds plan steps) and embedding. Scope
-and labels are fields of their own, so a filtered search never matches text inside a string. The
-vector index is chosen per backend (`index_for`); a collection written with another layout is
-dropped and created anew, and the caller re-embeds from Neo4j (``created`` says so).
+kind (its most specific label), labels (with their superclasses, as Neo4j stores them) and
+embedding. Filters compare whole scalar fields, which Milvus Lite answers from inverted indexes: a
+scope is ``scope == "…"``, and a label filter is ``kind in [...]`` over the wanted labels and all
+their subclasses (a search for ``Process`` finds plan steps). A node with several unrelated specific
+labels is found by its deepest one. The vector index is chosen per backend (`index_for`); a
+collection written with another layout is dropped and created anew, and the caller re-embeds from
+Neo4j (``created`` says so).
 """
 
 from __future__ import annotations
 
+import logging
 import re
+import threading
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 from pymilvus import DataType, MilvusClient, MilvusException
 
+from logos_hcg_store.store import BASE_LABEL
 from logos_shared.embedding import Embedder, node_text
 from logos_shared.errors import Unavailable
 from logos_shared.graph import NodeRecord
 from logos_shared.messages import hcg_store as msg
+from logos_shared.ontology import Ontology
 from logos_shared.records import scope_of, words_of
+
+log = logging.getLogger("logos.hcg_store")
 
 
 _LABEL = re.compile(r"^[A-Z][A-Za-z0-9]*$")
+
 MAX_LABELS = 32
 LABEL_LENGTH = 64
 SCOPE_LENGTH = 200
@@ -66,23 +76,54 @@ def scope_filter(scope: msg.SearchScope) -> str:
     return f"scope == {_literal(name)}"
 
 
-def label_filter(labels: Iterable[str]) -> str:
-    """The filter expression that keeps nodes with at least one of `labels` (empty: no filter)."""
-    wanted = sorted(set(labels))
+def kind_filter(kinds: Iterable[str]) -> str:
+    """The filter expression that keeps nodes of one of `kinds` (empty: no filter)."""
+    wanted = sorted(set(kinds))
     for label in wanted:
         if not _LABEL.match(label):
             raise ValueError(f"not a label: {label!r}")
-    if not wanted:
-        return ""
-    return f"array_contains_any(labels, [{', '.join(_literal(l) for l in wanted)}])"
+    return f"kind in [{', '.join(_literal(l) for l in wanted)}]" if wanted else ""
+
+
+class _Flusher:
+    """Milvus Lite searches rows it has not flushed yet by converting them row by row, on every
+    search; flushing after each write, in the background, keeps that part a handful of rows."""
+
+    def __init__(self, client: MilvusClient, collection: str) -> None:
+        self.client = client
+        self.collection = collection
+        self._dirty = threading.Event()
+        self._closed = False
+        self._thread = threading.Thread(target=self._run, name="milvus-flush", daemon=True)
+        self._thread.start()
+
+    def written(self) -> None:
+        self._dirty.set()
+
+    def _run(self) -> None:
+        while True:
+            self._dirty.wait()
+            if self._closed:
+                return
+            self._dirty.clear()
+            try:
+                self.client.flush(self.collection)
+            except MilvusException:
+                log.exception("flushing the semantic index failed (its rows stay searchable)")
+
+    def close(self) -> None:
+        self._closed = True
+        self._dirty.set()
+        self._thread.join(30)
 
 
 class SemanticIndex:
     """One Milvus collection of node embeddings keyed by uuid."""
 
-    def __init__(self, uri: str, collection: str, embedder: Embedder) -> None:
+    def __init__(self, uri: str, collection: str, embedder: Embedder, ontology: Ontology) -> None:
         self.embedder = embedder
         self.collection = collection
+        self.ontology = ontology
         self.index = index_for(uri)
         try:
             self.client = MilvusClient(uri)
@@ -99,12 +140,14 @@ class SemanticIndex:
             self._create()
             self.created = True
         self.client.load_collection(collection)
+        self._flusher = None if self.server else _Flusher(self.client, collection)
 
     def _schema(self):
         schema = MilvusClient.create_schema(auto_id=False, enable_dynamic_field=False)
         schema.add_field("uuid", DataType.VARCHAR, is_primary=True, max_length=64)
         schema.add_field("name", DataType.VARCHAR, max_length=NAME_LENGTH)
         schema.add_field("scope", DataType.VARCHAR, max_length=SCOPE_LENGTH)
+        schema.add_field("kind", DataType.VARCHAR, max_length=LABEL_LENGTH)
         schema.add_field("labels", DataType.ARRAY, element_type=DataType.VARCHAR, max_capacity=MAX_LABELS,
                          max_length=LABEL_LENGTH)
         schema.add_field("embedding", DataType.FLOAT_VECTOR, dim=self.embedder.dimension)
@@ -114,8 +157,9 @@ class SemanticIndex:
         params = self.client.prepare_index_params()
         params.add_index("embedding", index_type=self.index.index_type, metric_type="COSINE",
                          params=self.index.build)
-        if not self.server:  # Milvus Lite answers `scope == ...` from an inverted index, not a scan
+        if not self.server:  # Milvus Lite answers `==` and `in` from inverted indexes, not a scan
             params.add_index("scope", index_type="INVERTED")
+            params.add_index("kind", index_type="INVERTED")
         # Strong consistency: a search right after a commit sees the commit (a server defaults to Bounded)
         self.client.create_collection(self.collection, schema=self._schema(), index_params=params,
                                       consistency_level="Strong")
@@ -123,10 +167,9 @@ class SemanticIndex:
     def _layout_matches(self) -> bool:
         """Whether the stored collection has this version's fields, dimension and vector index."""
         described = self.client.describe_collection(self.collection)
-        stored = {f["name"]: (f["type"], f.get("params", {}).get("dim")) for f in described["fields"]}
-        wanted = {f.name: (f.dtype, f.params.get("dim")) for f in self._schema().fields}
-        if {k: (t, int(d) if d else None) for k, (t, d) in stored.items()} != \
-                {k: (t, int(d) if d else None) for k, (t, d) in wanted.items()}:
+        stored = {f["name"]: (f["type"], int(f.get("params", {}).get("dim") or 0)) for f in described["fields"]}
+        wanted = {f.name: (f.dtype, int(f.params.get("dim") or 0)) for f in self._schema().fields}
+        if stored != wanted:
             return False
         try:
             index = self.client.describe_index(self.collection, "embedding")
@@ -135,27 +178,44 @@ class SemanticIndex:
         return bool(index) and index.get("index_type") == self.index.index_type
 
     def close(self) -> None:
+        if self._flusher is not None:
+            self._flusher.close()
         self.client.close()
 
+    def _written(self) -> None:
+        if self._flusher is not None:
+            self._flusher.written()
+
+    def flush(self) -> None:
+        """Seal what was written, so that it is searched through the vector index (after a bulk load)."""
+        self.client.flush(self.collection)
+
+    def _row(self, node: NodeRecord, vector) -> dict:
+        labels = [l for l in self.ontology.label_closure(node.labels) if l != BASE_LABEL]
+        return {"uuid": node.uuid, "name": words_of(node).name[:NAME_LENGTH], "scope": scope_of(node)[:SCOPE_LENGTH],
+                "kind": labels[-1][:LABEL_LENGTH] if labels else "",
+                "labels": [l[:LABEL_LENGTH] for l in labels[-MAX_LABELS:]], "embedding": vector.tolist()}
+
     def upsert(self, nodes: Iterable[NodeRecord]) -> int:
-        """Embed and store named nodes (their labels as given: the caller adds superclasses)."""
+        """Embed and store the named nodes among `nodes`; how many were stored."""
         rows = [(n, text) for n in nodes if (text := node_text(n))]
         if not rows:
             return 0
         vectors = self.embedder.embed([text for _, text in rows])
-        data = [
-            {"uuid": n.uuid, "name": words_of(n).name[:NAME_LENGTH],
-             "scope": scope_of(n)[:SCOPE_LENGTH],
-             "labels": [l[:LABEL_LENGTH] for l in n.labels[:MAX_LABELS]], "embedding": vec.tolist()}
-            for (n, _), vec in zip(rows, vectors)
-        ]
-        self.client.upsert(self.collection, data)
-        return len(data)
+        self.client.upsert(self.collection, [self._row(n, vec) for (n, _), vec in zip(rows, vectors)])
+        self._written()
+        return len(rows)
 
     def delete(self, uuids: Iterable[str]) -> None:
         ids = list(uuids)
         if ids:
             self.client.delete(self.collection, ids=ids)
+            self._written()
+
+    def kinds(self, labels: Iterable[str]) -> set[str]:
+        """The labels that are one of `labels` or a subclass of one."""
+        wanted = set(labels)
+        return wanted | {l for l in self.ontology.labels if wanted & set(self.ontology.label_closure([l]))}
 
     def uuids(self) -> set[str]:
         found: set[str] = set()
@@ -171,7 +231,7 @@ class SemanticIndex:
                scope: msg.SearchScope = msg.WorldScope()) -> list[msg.SearchHit]:
         """The nearest nodes of `scope` with one of `labels` (any label when empty), best first."""
         vector = self.embedder.embed([text])[0].tolist()
-        expr = " and ".join(f for f in (scope_filter(scope), label_filter(labels)) if f)
+        expr = " and ".join(f for f in (scope_filter(scope), kind_filter(self.kinds(labels))) if f)
         hits = self.client.search(
             self.collection, data=[vector], limit=limit, filter=expr,
             output_fields=["uuid", "name", "labels", "scope"],

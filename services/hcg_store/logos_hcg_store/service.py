@@ -10,7 +10,7 @@ from collections.abc import Callable
 import msgspec
 
 from logos_hcg_store.semantic import SemanticIndex
-from logos_hcg_store.store import BASE_LABEL, GraphStore
+from logos_hcg_store.store import GraphStore
 from logos_shared.errors import NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, Neighbourhood, NodeRecord, RelRecord, ValidationReport
@@ -57,14 +57,9 @@ class HcgService:
     def _reindex(self, change: GraphChange) -> None:
         try:
             self.index.delete(change.delete_nodes)
-            self.index.upsert(self._as_stored(n) for n in change.upsert_nodes)
+            self.index.upsert(change.upsert_nodes)
         except Exception:  # Neo4j is the source of truth; resync repairs the index
             log.exception("Milvus update failed after commit; run resync")
-
-    def _as_stored(self, node: NodeRecord) -> NodeRecord:
-        """The node with the labels Neo4j stores for it (its labels and their superclasses)."""
-        closure = tuple(sorted(l for l in self.store.ontology.label_closure(node.labels) if l != BASE_LABEL))
-        return msgspec.structs.replace(node, labels=closure)
 
     def resync(self, batch: int = 5000) -> msg.ResyncReply:
         """Embed the nodes Milvus lacks and drop embeddings of nodes Neo4j no longer has.
@@ -78,6 +73,8 @@ class HcgService:
         self.index.delete(stale)
         missing = [n for n in nodes if n.uuid not in indexed]
         embedded = sum(self.index.upsert(missing[i:i + batch]) for i in range(0, len(missing), batch))
+        if embedded:
+            self.index.flush()
         return msg.ResyncReply(embedded=embedded, removed=len(stale), total=len(live))
 
     # reads -----------------------------------------------------------------------------------
