@@ -77,26 +77,30 @@ def cmd_schema(args, out: Output) -> int:
 
 
 def cmd_ontology_load(args, out: Output) -> int:
+    from logos_apollo.domains import DomainMismatch, DomainRejected, load_checked
     from logos_shared.bus import Bus
-    from logos_shared.messages import hcg_store as hcg
-    from logos_shared.ontology import default_domain_path, load_domain
+    from logos_shared.domains import DomainError
 
-    path = Path(args.domain) if args.domain.endswith(".ttl") else default_domain_path(args.domain)
-    if not path.exists():
-        out.error(f"no domain file {path}")
-        return EXIT_USAGE
-    change = load_domain(path)
-    config = load_config()
-    with Bus(config.bus) as bus:
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"ontology load {path.name}"), timeout=60)
-    if isinstance(reply, hcg.Rejected):
-        out.data({"rejected": reply.violations})
-        out.error(f"the HCG rejected {path.name}: {len(reply.violations)} violation(s)")
-        for v in reply.violations:
+    try:
+        with Bus(load_config().bus) as bus:
+            loaded = load_checked(bus, args.domain)
+    except DomainError as exc:
+        out.error(f"domain {args.domain}: {exc}")
+        return EXIT_USAGE if not Path(args.domain).exists() and exc.item == args.domain else EXIT_FAILED
+    except DomainMismatch as exc:
+        out.data({"mismatches": exc.problems})
+        out.error(exc.message)
+        return EXIT_FAILED
+    except DomainRejected as exc:
+        out.data({"rejected": exc.violations})
+        out.error(exc.message)
+        for v in exc.violations:
             out.say(f"  {v.focus_node} {v.path or ''}: {v.message}")
         return EXIT_FAILED
-    out.data(reply)
-    out.say(f"loaded {path.name}: {reply.nodes_written} nodes, {reply.rels_written} relationships "
+    reply, checked = loaded.reply, loaded.checked
+    out.data({"committed": reply, "skills": checked.skills, "sensors": checked.sensors})
+    out.say(f"checked {loaded.name} against talos: {len(checked.skills)} skills, {len(checked.sensors)} sensors")
+    out.say(f"loaded {loaded.name}: {reply.nodes_written} nodes, {reply.rels_written} relationships "
             f"(commit {reply.change_id})")
     return EXIT_OK
 
@@ -279,7 +283,7 @@ def build_parser() -> argparse.ArgumentParser:
     onto = sub.add_parser("ontology", help="the ontology and domain knowledge in the HCG")
     onto_sub = onto.add_subparsers(dest="action", required=True, metavar="ACTION")
     load = onto_sub.add_parser("load", help="load a domain (with the core vocabulary it uses) into the HCG")
-    load.add_argument("--domain", default="pick_and_place", help="a domain name in ontology/domains or a .ttl path")
+    load.add_argument("--domain", default="pick_and_place", help="a domain: a name in ontology/domains, a domain folder, or a .ttl file")
     load.set_defaults(run=cmd_ontology_load)
     demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
     demo.add_argument("--scenario", default="pick-and-place",
