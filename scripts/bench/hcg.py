@@ -13,8 +13,14 @@ with their steps) written straight into Neo4j in UNWIND batches. At each size it
   nodes as focus; the ratio is full-graph validation / neighbourhood commit;
 - where the commit time goes (neighbourhood query, validator, apply, Milvus re-index), measured apart;
 - a one-node change that touches a hub (a new Entity IS_A the domain's Block concept);
-- semantic search latency (p50/p99) over what is embedded;
+- semantic search through the bus (p50/p99) with the filters hermes and sophia use (the world; the
+  world's entities; one PDDL scope; every scope's states), and its recall@10 against exact search
+  (every node's embedding, computed here with the same model, brute-forced with the same filters);
 - bulk load rate (nodes/s) and the time of a full RESYNC of the Milvus index.
+
+A third of the work cells are written into PDDL scopes (as `logos plan --pddl` imports are), so a
+world search has scope to filter. `--search-only` skips the commit and validation measurements;
+`--million` adds the 1M-node point (bulk load and search; long, never part of the tests).
 
 Writes bench-results/hcg.json. The machine is shared: figures are noisy, read them with the load.
 """
@@ -28,6 +34,7 @@ import platform
 import random
 import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -35,12 +42,14 @@ import uuid as uuid_mod
 from pathlib import Path
 
 import neo4j
+import numpy as np
 from benchlib import free_port, summary
 
 from logos_apollo.supervisor import start_neo4j, start_router, start_service, stop_pid
 from logos_hcg_store.store import BASE_LABEL, GraphStore
 from logos_shared.bus import Bus
 from logos_shared.config import load_config
+from logos_shared.embedding import node_text
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import validator as vmsg
@@ -64,6 +73,17 @@ SEARCH_TEXTS = (
     "grasp the blue block", "where is the green brick", "move the arm home", "a camera that watches",
     "release the block into the bin", "a toy block variant", "the work table",
 )
+
+PDDL_SCOPES = tuple(f"pddl:bench/p{i}" for i in range(4))
+SEARCH_FILTERS = {
+    "world": ((), hmsg.WorldScope()),
+    "world, Entity": (("Entity",), hmsg.WorldScope()),
+    "one PDDL scope": ((), hmsg.PddlScope(name=PDDL_SCOPES[0])),
+    "all scopes, State": (("State",), hmsg.AllScopes()),
+}
+"""The searches measured at each size: (labels, scope)."""
+RECALL_K = 10
+TARGET_SEARCH = {"p50_ms": 20.0, "p99_ms": 50.0, "recall": 0.95}
 
 _CREATE_NODES = """
 UNWIND $rows AS row
@@ -124,6 +144,15 @@ class Content:
     def cell(self) -> tuple[list[dict], list[dict]]:
         w = self.cells
         self.cells += 1
+        nodes, rels = self._cell(w)
+        if w % 3 == 2:  # an imported problem's cell: in its own scope, never a commit target
+            scope = PDDL_SCOPES[w % len(PDDL_SCOPES)]
+            for node in nodes:
+                node["props"]["scope"] = scope
+            self.targets = [t for t in self.targets if t[0] not in {n["uuid"] for n in nodes}]
+        return nodes, rels
+
+    def _cell(self, w: int) -> tuple[list[dict], list[dict]]:
         nodes: list[dict] = []
         rels: list[dict] = []
         r = self.rng
@@ -392,18 +421,84 @@ def measure_hub(bus: Bus, store: GraphStore, content: Content, n: int, budget_s:
             "first_error": errors[0] if errors else None}
 
 
-def measure_search(bus: Bus, n: int) -> dict:
-    for text in SEARCH_TEXTS[:5]:  # warm-up
-        bus.call(hmsg.SEARCH, hmsg.Search(text=text, limit=5), timeout=60)
-    samples, hits = [], []
-    for i in range(n):
-        text = SEARCH_TEXTS[i % len(SEARCH_TEXTS)]
+class ExactSearch:
+    """Exact top-k over every named node of the graph: the recall baseline, built beside hcg-store.
+
+    Nodes are exported from Neo4j and embedded here with the model hcg-store uses; scope and labels
+    (with their superclasses, as Neo4j stores them) filter as hcg-store's search does.
+    """
+
+    def __init__(self, embedder) -> None:
+        self.embedder = embedder
+        self.rows: dict[str, tuple[str, frozenset[str]]] = {}
+        self.vectors: dict[str, np.ndarray] = {}
+
+    def refresh(self, driver: neo4j.Driver, db: str) -> dict:
+        """Embed the nodes added since the last refresh; (seconds, rows)."""
         started = time.perf_counter()
-        reply = bus.call(hmsg.SEARCH, hmsg.Search(text=text, limit=5), timeout=60)
-        samples.append(time.perf_counter() - started)
-        hits.append(len(reply.hits))
-    out = summary(samples)
-    out["hits_min"] = min(hits)
+        new: list[NodeRecord] = []
+        with driver.session(database=db, default_access_mode=neo4j.READ_ACCESS) as session:
+            for rec in session.run("MATCH (n:Node) RETURN n.uuid AS uuid, labels(n) AS labels, properties(n) AS p"):
+                if rec["uuid"] in self.rows:
+                    continue
+                node = NodeRecord(uuid=rec["uuid"], labels=tuple(l for l in rec["labels"] if l != BASE_LABEL),
+                                  properties={k: v for k, v in rec["p"].items() if k != "uuid"})
+                if node_text(node):
+                    new.append(node)
+        for i in range(0, len(new), BATCH):
+            chunk = new[i:i + BATCH]
+            for node, vec in zip(chunk, self.embedder.embed([node_text(n) for n in chunk])):
+                self.rows[node.uuid] = (records.scope_of(node), frozenset(node.labels))
+                self.vectors[node.uuid] = vec
+        self._matrix = np.stack([self.vectors[u] for u in self.rows]) if self.rows else None
+        self._uuids = list(self.rows)
+        return {"seconds": time.perf_counter() - started, "rows": len(self.rows), "embedded_now": len(new)}
+
+    def top(self, vector, labels: tuple[str, ...], scope) -> tuple[set[str], float, dict[str, float]]:
+        """(uuids of the exact top k, the k-th score, every eligible node's score by uuid)."""
+        keep = [i for i, u in enumerate(self._uuids) if self._matches(self.rows[u], labels, scope)]
+        if not keep:
+            return set(), 1.0, {}
+        scores = self._matrix[keep] @ vector
+        order = np.argsort(-scores)[:RECALL_K]
+        by_uuid = {self._uuids[keep[i]]: float(scores[i]) for i in range(len(keep))}
+        return {self._uuids[keep[i]] for i in order}, float(scores[order[-1]]), by_uuid
+
+    @staticmethod
+    def _matches(row: tuple[str, frozenset[str]], labels: tuple[str, ...], scope) -> bool:
+        node_scope, node_labels = row
+        if isinstance(scope, hmsg.WorldScope) and node_scope:
+            return False
+        if isinstance(scope, hmsg.PddlScope) and node_scope != scope.name:
+            return False
+        return not labels or bool(node_labels & set(labels))
+
+
+def measure_search(bus: Bus, n: int, exact: ExactSearch, embedder) -> dict:
+    """Latency through the bus and recall@k against `exact`, for each of SEARCH_FILTERS."""
+    for text in SEARCH_TEXTS[:5]:  # warm-up
+        bus.call(hmsg.SEARCH, hmsg.Search(text=text, limit=RECALL_K), timeout=60)
+    out: dict = {}
+    vectors = dict(zip(SEARCH_TEXTS, embedder.embed(list(SEARCH_TEXTS))))
+    for name, (labels, scope) in SEARCH_FILTERS.items():
+        samples, recalls, hits, exact_s = [], [], [], []
+        for i in range(n):
+            text = SEARCH_TEXTS[i % len(SEARCH_TEXTS)]
+            started = time.perf_counter()
+            reply = bus.call(hmsg.SEARCH, hmsg.Search(text=text, limit=RECALL_K, labels=labels, scope=scope),
+                             timeout=60)
+            samples.append(time.perf_counter() - started)
+            hits.append(len(reply.hits))
+            if i < len(SEARCH_TEXTS):
+                started = time.perf_counter()
+                _, kth, scores = exact.top(vectors[text], labels, scope)
+                exact_s.append(time.perf_counter() - started)
+                # a hit counts when its exact score reaches the k-th exact score (equal scores tie)
+                wanted = min(RECALL_K, len(scores))
+                good = sum(1 for h in reply.hits if scores.get(h.uuid, -2.0) >= kth - 1e-4)
+                recalls.append(good / wanted if wanted else 1.0)
+        out[name] = {**summary(samples), "recall_at_10": statistics.fmean(recalls), "hits_min": min(hits),
+                     "exact_p50_ms": summary(exact_s)["p50_ms"]}
     return out
 
 
@@ -448,8 +543,22 @@ def measure_full_graph(driver: neo4j.Driver, db: str, validator: ShapeValidator,
     return out
 
 
+def measure_search_point(res: dict, args, home: Path, bus: Bus, driver: neo4j.Driver, db: str,
+                         exact: ExactSearch, embedder) -> dict:
+    res["store_mb"] = {part: sum(f.stat().st_size for f in (home / part).rglob("*") if f.is_file()) / 2**20
+                       for part in ("neo4j", "milvus.db")}
+    res["exact_baseline"] = exact.refresh(driver, db)
+    log(f"  exact baseline: {res['exact_baseline']['rows']} embeddings "
+        f"({res['exact_baseline']['embedded_now']} new, {res['exact_baseline']['seconds']:.1f} s)")
+    res["search"] = measure_search(bus, args.searches, exact, embedder)
+    for name, figures in res["search"].items():
+        log(f"  search [{name}]: p50 {figures['p50_ms']:.1f} ms, p99 {figures['p99_ms']:.1f} ms, "
+            f"recall@10 {figures['recall_at_10']:.3f}")
+    return res
+
+
 def measure_size(size: int, args, home: Path, bus: Bus, driver: neo4j.Driver, db: str, store: GraphStore,
-                 validator: ShapeValidator, embedder, content: Content) -> dict:
+                 validator: ShapeValidator, embedder, content: Content, exact: ExactSearch) -> dict:
     res: dict = {"size": size}
     log(f"== {size} nodes: bulk load")
     res["bulk_load"] = bulk_grow(driver, db, content, size)
@@ -470,6 +579,8 @@ def measure_size(size: int, args, home: Path, bus: Bus, driver: neo4j.Driver, db
         res["embedded"] = f"only nodes embedded at sizes <= {args.embed_max} and committed since (no RESYNC)"
         log(f"  no RESYNC at this size (--embed-max {args.embed_max})")
 
+    if args.search_only:
+        return measure_search_point(res, args, home, bus, driver, db, exact, embedder)
     log(f"  {args.commits} commits through the bus")
     res["commit"], change, entity, state = measure_commits(bus, content, args.commits, named=True)
     log(f"  commit p50 {res['commit']['p50_ms']:.1f} ms, p99 {res['commit']['p99_ms']:.1f} ms")
@@ -483,10 +594,7 @@ def measure_size(size: int, args, home: Path, bus: Bus, driver: neo4j.Driver, db
         res["hub"] = measure_hub(bus, store, content, args.hub)
         log(f"  hub commit p50 {res['hub']['commit']['p50_ms']:.1f} ms "
             f"(neighbourhood of {res['hub']['neighbourhood_nodes']} nodes)")
-    res["store_mb"] = {part: sum(f.stat().st_size for f in (home / part).rglob("*") if f.is_file()) / 2**20
-                       for part in ("neo4j", "milvus.db")}
-    res["search"] = measure_search(bus, args.searches)
-    log(f"  search p50 {res['search']['p50_ms']:.1f} ms, p99 {res['search']['p99_ms']:.1f} ms")
+    measure_search_point(res, args, home, bus, driver, db, exact, embedder)
     repeats = args.full_repeats
     log("  full-graph baseline: export, records_to_rdf, validate_rdf")
     res["full_graph"] = measure_full_graph(driver, db, validator, change, entity, state, repeats, args.full_budget)
@@ -502,11 +610,32 @@ def measure_size(size: int, args, home: Path, bus: Bus, driver: neo4j.Driver, db
 # ------------------------------------------------------------------------------------------------
 # Report
 # ------------------------------------------------------------------------------------------------
+def start_milvus_server(base: Path) -> tuple[subprocess.Popen, str]:
+    """The Milvus standalone server the tests use (scripts/setup puts it in .venv-milvus): (process, URI)."""
+    python = ROOT / ".venv-milvus" / "bin" / "python"
+    if not python.exists():
+        sys.exit(f"{python} is missing: run scripts/setup")
+    base.mkdir(parents=True)
+    with open(base / "wrapper.log", "ab") as out:
+        proc = subprocess.Popen([str(python), str(ROOT / "tests" / "support" / "milvus_server.py"), str(base),
+                                 str(free_port())], stdout=out, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 300
+    while not (base / "ready").exists():
+        if proc.poll() is not None or time.monotonic() > deadline:
+            proc.kill()
+            sys.exit(f"the Milvus server did not start: see {base / 'wrapper.log'}")
+        time.sleep(0.2)
+    uri = (base / "ready").read_text().strip()
+    log(f"Milvus server at {uri}")
+    return proc, uri
+
+
 def print_table(results: dict) -> None:
     sizes = results["sizes"]
     width = 14
     head = f"{'':44}" + "".join(f"{s['size']:>{width},}" for s in sizes)
     print()
+    print(f"Milvus backend: {results['backend']}")
     print(head)
 
     def row(label: str, values, fmt: str = "{:.1f}") -> None:
@@ -519,6 +648,25 @@ def print_table(results: dict) -> None:
     row("RESYNC (s)", [s["resync"]["seconds"] if s["resync"] else None for s in sizes])
     row("store on disk: neo4j / milvus (MB)", [f"{s['store_mb']['neo4j']:.0f} / {s['store_mb']['milvus.db']:.0f}" for s in sizes], "{}")
     row("RESYNC embedded", [s["resync"]["embedded"] if s["resync"] else None for s in sizes], "{:,}")
+    print(f"{'-- semantic search (bus, top 10) --':44}")
+    for name in SEARCH_FILTERS:
+        row(f"[{name}] p50 (ms)", [s["search"][name]["p50_ms"] for s in sizes])
+        row(f"[{name}] p99 (ms)", [s["search"][name]["p99_ms"] for s in sizes])
+        row(f"[{name}] recall@10", [s["search"][name]["recall_at_10"] for s in sizes], "{:.3f}")
+        row(f"[{name}] exact search p50 (ms)", [s["search"][name]["exact_p50_ms"] for s in sizes])
+    for s in sizes:
+        print(f"embedded at {s['size']:,}: {s['embedded']}")
+    search = results.get("search_target")
+    if search:
+        print(f"target: search p50 < {TARGET_SEARCH['p50_ms']:g} ms, p99 < {TARGET_SEARCH['p99_ms']:g} ms, "
+              f"recall@10 >= {TARGET_SEARCH['recall']:g} at {search['size']:,} nodes, every filter: "
+              f"{'met' if search['met'] else 'MISSED'}")
+    if "commit" in sizes[0]:
+        print_commit_table(results, row)
+
+
+def print_commit_table(results: dict, row) -> None:
+    sizes = results["sizes"]
     print(f"{'-- neighbourhood commit (bus, validated) --':44}")
     row(f"commit p50 (ms)  [target < {TARGET_COMMIT_P50_MS:g} at 100k]", [s["commit"]["p50_ms"] for s in sizes])
     row("commit p99 (ms)", [s["commit"]["p99_ms"] for s in sizes])
@@ -549,11 +697,6 @@ def print_table(results: dict) -> None:
         row("  neighbourhood query p50 (ms)", [s["hub"]["neighbourhood_query"]["p50_ms"] for s in sizes], "{:,.1f}")
         row("  validator over bus p50 (ms)", [s["hub"]["validator_over_bus"]["p50_ms"] for s in sizes], "{:,.1f}")
         row("  failed commits", [s["hub"]["errors"] for s in sizes], "{}")
-    print(f"{'-- semantic search (bus, top 5) --':44}")
-    row("search p50 (ms)", [s["search"]["p50_ms"] for s in sizes])
-    row("search p99 (ms)", [s["search"]["p99_ms"] for s in sizes])
-    for s in sizes:
-        print(f"embedded at {s['size']:,}: {s['embedded']}")
     target = results.get("target")
     if target:
         print(f"target: validated commit p50 < {TARGET_COMMIT_P50_MS:g} ms at {target['size']:,} nodes: "
@@ -574,14 +717,25 @@ def main() -> int:
     parser.add_argument("--heap", default="2g", help="Neo4j heap")
     parser.add_argument("--pagecache", default="1g", help="Neo4j page cache (the launcher's default is 128m)")
     parser.add_argument("--quick", action="store_true", help="1k nodes only, fewer repeats")
+    parser.add_argument("--backend", choices=("lite", "server"), default="lite",
+                        help="Milvus Lite in the home, or a Milvus 2.3 standalone server from .venv-milvus")
+    parser.add_argument("--search-only", action="store_true",
+                        help="measure bulk load, RESYNC and search only (no commits, no full-graph validation)")
+    parser.add_argument("--million", action="store_true",
+                        help="add the 1M-node point (bulk load, RESYNC and search; takes hours here)")
     parser.add_argument("--warmup", type=int, default=300, help="warm-up commits before the first size")
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--keep", action="store_true", help="keep the temporary LOGOS_HOME")
-    parser.add_argument("--out", default=str(ROOT / "bench-results" / "hcg.json"))
+    parser.add_argument("--out", default=None, help="default: bench-results/hcg.json (hcg-server.json with --backend server)")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     if args.quick:
         sizes, args.commits, args.searches, args.full_repeats, args.hub, args.warmup = [1000], 20, 20, 2, 2, 100
+    if args.search_only:
+        args.warmup = 0
+    if args.million:
+        sizes = [s for s in sizes if s < 1_000_000] + [1_000_000]
+        args.embed_max = max(args.embed_max, 1_000_000)
     if sizes != sorted(sizes):
         parser.error("--sizes must be ascending (the graph only grows)")
 
@@ -589,12 +743,15 @@ def main() -> int:
     os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
                       LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP=args.heap,
                       LOGOS_NEO4J_PAGECACHE=args.pagecache)
-    config = load_config()
     logs = Path(home) / "logs"
     components = []
-    results: dict = {"sizes": []}
+    results: dict = {"sizes": [], "backend": args.backend}
     started_all = time.perf_counter()
+    milvus_server = start_milvus_server(Path(home) / "milvus-server") if args.backend == "server" else None
     try:
+        if milvus_server is not None:
+            os.environ["LOGOS_MILVUS_URI"] = milvus_server[1]
+        config = load_config()
         log(f"starting Neo4j (heap {args.heap}), router, validator, hcg-store under {home}")
         components.append(start_neo4j(config, logs / "neo4j.log"))
         components.append(start_router(config, logs / "router.log"))
@@ -624,27 +781,37 @@ def main() -> int:
                 from logos_shared.embedding import UniversalSentenceEncoder
 
                 embedder = UniversalSentenceEncoder()
+                exact = ExactSearch(embedder)
                 for size in sizes:
                     results["sizes"].append(
-                        measure_size(size, args, Path(home), bus, driver, db, store, validator, embedder, content))
+                        measure_size(size, args, Path(home), bus, driver, db, store, validator, embedder, content,
+                                     exact))
             finally:
                 driver.close()
     finally:
         for comp in reversed(components):
             stop_pid(comp.pid, comp.marker)
+        if milvus_server is not None:
+            milvus_server[0].terminate()
+            milvus_server[0].wait(60)
         if not args.keep:
             shutil.rmtree(home, ignore_errors=True)
     if not results["sizes"]:
         return 1
     largest = results["sizes"][-1]
-    results["target"] = {"size": largest["size"], "p50_ms": largest["commit"]["p50_ms"],
-                         "target_ms": TARGET_COMMIT_P50_MS, "met": largest["commit"]["p50_ms"] < TARGET_COMMIT_P50_MS}
+    results["search_target"] = {"size": largest["size"], **TARGET_SEARCH, "met": all(
+        f["p50_ms"] < TARGET_SEARCH["p50_ms"] and f["p99_ms"] < TARGET_SEARCH["p99_ms"]
+        and f["recall_at_10"] >= TARGET_SEARCH["recall"] for f in largest["search"].values())}
+    if "commit" in largest:
+        results["target"] = {"size": largest["size"], "p50_ms": largest["commit"]["p50_ms"],
+                             "target_ms": TARGET_COMMIT_P50_MS,
+                             "met": largest["commit"]["p50_ms"] < TARGET_COMMIT_P50_MS}
     results["total_s"] = time.perf_counter() - started_all
     results["machine"] = {"cpus": os.cpu_count(), "python": platform.python_version(),
                           "loadavg_end": os.getloadavg(), "neo4j_heap": args.heap,
                           "neo4j_pagecache": args.pagecache}
     results["options"] = {k: v for k, v in vars(args).items() if k != "out"}
-    out = Path(args.out)
+    out = Path(args.out or ROOT / "bench-results" / ("hcg.json" if args.backend == "lite" else "hcg-server.json"))
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(results, indent=2, default=str) + "\n")
     print_table(results)
