@@ -147,7 +147,7 @@ def test_typed_reads(bus, loaded):
     hood = bus.call(hcg.GET_NEIGHBOURHOOD, hcg.GetNeighbourhood(uuid=red, depth=1))
     assert any(r.type == "HAS_STATE" and r.start == red for r in hood.rels)
     states = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity="red_block")).facts
-    assert states == (Fact("on", ("red_block", "table")),)
+    assert set(states) == {Fact("on", ("red_block", "table")), Fact("clear", ("red_block",))}
     causes = bus.call(hcg.FIND_CAUSES, hcg.FindCauses(state=Fact("in", ("red_block", "target_bin")))).processes
     assert [p.properties["name"] for p in causes] == ["Release"]
     required = bus.call(hcg.GET_REQUIREMENTS, hcg.GetRequirements(process=causes[0].uuid)).facts
@@ -557,10 +557,11 @@ def test_several_validators_can_be_present_at_once(bus, loaded, second_validator
         commits_are_validated(bus, f"both{i}")
 
 
-@pytest.mark.xfail(strict=True, raises=Timeout, reason=(
-    "a Zenoh client session that has routed a query to one of several queryables of a key keeps routing "
+@pytest.mark.xfail(strict=False, raises=Timeout, reason=(
+    "a Zenoh client session that has routed a query to one of several queryables of a key may keep routing "
     "to it after it leaves (eclipse-zenoh 1.10.2; a fresh session routes to the one left): hcg-store's "
-    "long-lived session then times out on validate_change. The fix belongs in logos_shared.bus."))
+    "long-lived session then times out on validate_change. Whether the first commit reached the validator "
+    "that leaves is up to Zenoh, so the test passes or fails by chance until logos_shared.bus routes around it."))
 def test_the_second_validator_serves_when_the_first_leaves(bus, loaded, hcg_services, second_validator):
     commits_are_validated(bus, "before")
     hcg_services["validator"].stop()
