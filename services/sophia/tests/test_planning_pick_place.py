@@ -222,3 +222,21 @@ def test_optimal_plan_prefers_cheaper_schema(pick_place):
 def test_unknown_quality_is_refused(pick_place):
     with pytest.raises(ValueError, match="quality"):
         solve(pick_place, GOAL_RED, quality="best")
+
+
+def test_demo_domain_from_the_ontology_plans_four_steps_for_the_agent():
+    # the demo's model as the HCG gives it (entities in name order: blue_block first)
+    from logos_shared import records
+    from logos_shared.ontology import default_domain_path, load_domain
+
+    change = load_domain(default_domain_path())
+    model = records.domain_model(change.upsert_nodes, change.upsert_rels)
+    assert len(solve(model, GOAL_RED, quality="first").plan.steps) == 5  # the greedy detour
+    plan = solve(model, GOAL_RED, quality="small-optimal").plan  # what sophia's loop and node ask for
+    assert plan.signatures == [
+        "MoveToPreGrasp(gripper, home, red_block)",
+        "Grasp(gripper, red_block, table)",
+        "MoveToPlace(gripper, red_block, red_block, target_bin)",
+        "Release(gripper, red_block, target_bin)",
+    ]
+    assert validate(plan, model, GOAL_RED).valid
