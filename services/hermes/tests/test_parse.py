@@ -7,7 +7,6 @@ from pathlib import Path
 import pytest
 
 from logos_hermes.evaluation import check, load_requests
-from logos_hermes.templates import TEMPLATES
 from logos_shared.facts import Fact
 from logos_shared.messages.hermes import Clarification, Declined, NotFoundInWorld, ParsedGoal
 
@@ -64,10 +63,11 @@ def test_alternatives_are_reported(parser):
     assert any(a.rejected_because for a in result.alternatives[1:])
 
 
-def test_templates_are_data_for_every_domain_predicate(domain_model):
+def test_templates_are_data_for_every_domain_predicate(domain_model, world):
     predicates = {p.name for p in domain_model.predicates}
-    assert {t.predicate for t in TEMPLATES} <= predicates | {"on"}
-    for t in TEMPLATES:
+    assert world.words.goals
+    assert {t.predicate for t in world.words.goals} <= predicates | {"on"}
+    for t in world.words.goals:
         assert t.descriptions and set(t.args) <= {r.name for r in t.roles}
 
 
@@ -98,7 +98,8 @@ def test_a_missing_destination_asks_where(parser):
     result = parser.parse("move the red block")
     assert isinstance(result, Clarification)
     assert result.question.startswith("Where should I put the red block?")
-    assert set(result.candidates) == {"target_bin", "table"}
+    # the bin, the table, or on top of another block (the domain stacks blocks)
+    assert set(result.candidates) == {"target_bin", "table", "blue_block", "green_block"}
 
 
 @pytest.mark.parametrize(("text", "words"), [
@@ -125,7 +126,7 @@ def test_not_found_says_what_there_is(parser):
     ("tell me a joke", "off_topic"),
     ("what's the weather", "off_topic"),
     ("where is the red block?", "question"),
-    ("put the red block on the blue block", "unsupported"),
+    ("put the camera on the blue block", "unsupported"),
     ("put the red block in the bin and on the table", "conflict"),
 ])
 def test_declined_with_a_reason(parser, text, reason):
@@ -133,9 +134,10 @@ def test_declined_with_a_reason(parser, text, reason):
     assert isinstance(result, Declined) and result.reason == reason, result
 
 
-def test_stacking_is_unsupported_in_this_domain(parser):
-    result = parser.parse("stack the blue block on top of the green block")
-    assert isinstance(result, Declined) and "on(Block, Block)" in result.message
+def test_stacking_is_a_goal_of_this_domain(parser):
+    result = goal(parser, "stack the blue block on top of the green block")
+    assert result.goal.facts == (F("on(blue_block, green_block)"),)
+    assert result.templates == ("stack_on_block",)
 
 
 def test_several_goals_make_a_conjunction(parser):
