@@ -20,9 +20,8 @@ def scope_of(model: DomainModel, problem: str) -> str:
 def import_change(model: DomainModel, goal: Goal, scope: str) -> tuple[GraphChange, dict[str, str]]:
     """The change that writes `model` into the HCG under `scope`, and the uuid of every entity and schema."""
     for schema in model.schemas:
-        if not schema.requires or not schema.causes:
+        if not schema.causes and not schema.deletes:
             raise PddlUnsupported(
                 f"action {schema.name}",
-                "it has no positive precondition or no add effect, and every process in the HCG "
-                "REQUIRES and CAUSES at least one state")
+                "it has no effect, and every process in the HCG CAUSES or DELETES at least one state")
     return records.model_change(model, scope)

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import msgspec
 import pytest
 
 from logos_shared.records import domain_model
 from logos_shared.graph import NodeRecord
 from logos_sophia import pddl_import
-from logos_sophia.planning import PddlUnsupported, pddl
+from logos_sophia.planning import PddlUnsupported, pddl, solve
 from logos_validator.engine import ShapeValidator
 
 SUITE = Path(__file__).resolve().parents[3] / "tests" / "data" / "pddl"
 PROBLEMS = [("blocks", "probBLOCKS-4-0"), ("gripper", "prob01"), ("logistics00", "probLOGISTICS-4-0"),
-            ("depot", "p01"), ("satellite", "p01-pfile1")]
+            ("depot", "p01"), ("satellite", "p01-pfile1"), ("bins", "p01")]
 
 
 def _schema_key(schema):
@@ -39,13 +40,46 @@ def test_import_conforms_and_round_trips(domain, problem):
     assert {n.uuid for n in again.upsert_nodes} == {n.uuid for n in change.upsert_nodes}
 
 
-def test_an_action_without_add_effects_is_refused():
+@pytest.mark.parametrize(("domain", "problem"), PROBLEMS)
+def test_the_model_read_back_plans_as_the_pddl(domain, problem):
+    model, goal = pddl.load(SUITE / domain / "domain.pddl", SUITE / domain / f"{problem}.pddl")
+    change, _ = pddl_import.import_change(model, goal, pddl_import.scope_of(model, problem))
+    back = domain_model(change.upsert_nodes, change.upsert_rels, name=model.name)
+    direct, read_back = solve(model, goal, quality="optimal"), solve(back, goal, quality="optimal")
+    steps = lambda result: [(s.schema, s.args) for s in result.plan.steps]
+    assert steps(direct) and direct.plan.cost == read_back.plan.cost
+
+
+def test_deletes_only_and_negative_only_actions_are_imported():
+    model, goal = pddl.load(SUITE / "bins" / "domain.pddl", SUITE / "bins" / "p01.pddl")
+    change, _ = pddl_import.import_change(model, goal, pddl_import.scope_of(model, "p01"))
+    back = domain_model(change.upsert_nodes, change.upsert_rels)
+    schemas = {s.name: s for s in back.schemas}
+    assert not schemas["open-bin"].requires and not schemas["open-bin"].causes
+    assert [str(f) for f in schemas["open-bin"].deletes] == ["closed(?b)"]
+    assert not schemas["reset"].parameters and schemas["reset"].deletes
+    plan = solve(back, goal).plan
+    assert ("open-bin", ("b1",)) in [(s.schema, s.args) for s in plan.steps]
+
+
+def test_an_action_without_any_effect_is_refused():
     domain = """(define (domain d) (:requirements :strips) (:predicates (p ?x) (q ?x))
-      (:action wipe :parameters (?x) :precondition (p ?x) :effect (not (p ?x))))"""
+      (:action look :parameters (?x) :precondition (p ?x) :effect (and))
+      (:action make :parameters (?x) :precondition (p ?x) :effect (q ?x)))"""
     problem = "(define (problem p1) (:domain d) (:objects a) (:init (p a)) (:goal (q a)))"
     model, goal = pddl.loads(domain, problem)
-    with pytest.raises(PddlUnsupported, match="action wipe.*no positive precondition or no add effect"):
+    with pytest.raises(PddlUnsupported, match="action look.*no effect"):
         pddl_import.import_change(model, goal, pddl_import.scope_of(model, "p1"))
+
+
+def test_the_shapes_reject_an_import_missing_a_node():
+    model, goal = pddl.load(SUITE / "bins" / "domain.pddl", SUITE / "bins" / "p01.pddl")
+    change, _ = pddl_import.import_change(model, goal, pddl_import.scope_of(model, "p01"))
+    template = next(n for n in change.upsert_nodes if "StateTemplate" in n.labels)
+    dangling = msgspec.structs.replace(change, upsert_nodes=tuple(n for n in change.upsert_nodes if n is not template))
+    report = ShapeValidator().validate(dangling)
+    assert not report.conforms
+    assert any("does not exist" in v.message for v in report.violations)
 
 
 def test_scoped_states_do_not_collide_with_the_world():

@@ -193,20 +193,19 @@ def test_template_owned_by_entity(validator, domain, find):
 # ProcessShape / ProcessSchemaShape / ParameterShape / TemplateParameterShape
 # ------------------------------------------------------------------------------------------------
 def schema_records(action: str | None = "Push", requires=True, causes=True, param_name="?g", template_arg="?g",
-                   param_type="Gripper", domain=None):
+                   param_type="Gripper", domain=None, requires_not=False, deletes=False):
     schema = NodeRecord(uid(), ("Process", "ProcessSchema"),
                         {k: v for k, v in {"name": "Push", "action": action, "cost": 1.0}.items() if v is not None})
     param = NodeRecord(uid(), ("Parameter",), {"name": param_name, "index": 0})
-    pre = NodeRecord(uid(), ("StateTemplate",), {"name": "gripper_empty(?g)", "predicate": "gripper_empty", "args": [template_arg]})
-    post = NodeRecord(uid(), ("StateTemplate",), {"name": "pushed(?g)", "predicate": "pushed", "args": ["?g"]})
     rels = [RelRecord("HAS_PARAMETER", schema.uuid, param.uuid), RelRecord("IS_A", param.uuid, domain.uuid(param_type))]
     nodes = [schema, param]
-    if requires:
-        nodes.append(pre)
-        rels.append(RelRecord("REQUIRES", schema.uuid, pre.uuid))
-    if causes:
-        nodes.append(post)
-        rels.append(RelRecord("CAUSES", schema.uuid, post.uuid))
+    templates = (("REQUIRES", requires, "gripper_empty", template_arg), ("REQUIRES_NOT", requires_not, "holding", "?g"),
+                 ("CAUSES", causes, "pushed", "?g"), ("DELETES", deletes, "ready", "?g"))
+    for rel, wanted, predicate, arg in templates:
+        if wanted:
+            template = NodeRecord(uid(), ("StateTemplate",), {"name": f"{predicate}({arg})", "predicate": predicate, "args": [arg]})
+            nodes.append(template)
+            rels.append(RelRecord(rel, schema.uuid, template.uuid))
     return schema, GraphChange(upsert_nodes=tuple(nodes), upsert_rels=tuple(rels))
 
 
@@ -222,16 +221,32 @@ def test_process_needs_action(validator, domain, find):
     assert find(report, focus=schema.uuid, shape="ProcessShape", path="action")
 
 
-def test_process_needs_requires(validator, domain, find):
-    schema, change = schema_records(requires=False, domain=domain)
+@pytest.mark.parametrize(("requires", "requires_not", "causes", "deletes"), [
+    (False, False, True, False),  # no precondition at all
+    (False, True, True, False),  # only a negative precondition
+    (True, False, False, True),  # only a delete effect
+    (False, True, False, True),  # only negative preconditions and only deletes
+])
+def test_process_needs_no_positive_precondition_or_add_effect(validator, domain, requires, requires_not, causes, deletes):
+    _, change = schema_records(requires=requires, requires_not=requires_not, causes=causes, deletes=deletes,
+                               domain=domain)
     report = check(validator, domain, change)
-    assert find(report, focus=schema.uuid, shape="ProcessShape", path="REQUIRES")
+    assert report.conforms, report.violations
 
 
-def test_process_needs_causes(validator, domain, find):
-    schema, change = schema_records(causes=False, domain=domain)
+def test_process_needs_an_effect(validator, domain, find):
+    schema, change = schema_records(causes=False, requires_not=True, domain=domain)
     report = check(validator, domain, change)
-    assert find(report, focus=schema.uuid, shape="ProcessShape", path="CAUSES")
+    assert find(report, focus=schema.uuid, shape="ProcessShape", path="CAUSES|DELETES")
+
+
+def test_process_requires_not_points_at_a_condition(validator, domain, find):
+    schema, change = schema_records(domain=domain)
+    change = GraphChange(upsert_nodes=change.upsert_nodes,
+                         upsert_rels=change.upsert_rels + (RelRecord("REQUIRES_NOT", schema.uuid, domain.uuid("red_block")),))
+    report = check(validator, domain, change)
+    hits = find(report, focus=schema.uuid, shape="ProcessShape", path="REQUIRES_NOT")
+    assert hits and hits[0].value == domain.uuid("red_block")
 
 
 def test_process_requires_points_at_a_condition(validator, domain, find):
@@ -252,12 +267,29 @@ def test_schema_requires_a_template_not_a_state(validator, domain, find):
     assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="REQUIRES")
 
 
-def test_schema_needs_parameters(validator, domain, find):
+def test_schema_may_have_no_parameters(validator, domain):
+    schema = NodeRecord(uid(), ("Process", "ProcessSchema"), {"name": "Reset", "action": "Reset", "cost": 1.0})
+    post = NodeRecord(uid(), ("StateTemplate",), {"name": "reset()", "predicate": "reset", "args": []})
+    change = GraphChange(upsert_nodes=(schema, post), upsert_rels=(RelRecord("CAUSES", schema.uuid, post.uuid),))
+    report = check(validator, domain, change)
+    assert report.conforms, report.violations
+
+
+def test_schema_parameters_are_parameters(validator, domain, find):
     schema, change = schema_records(domain=domain)
-    rels = tuple(r for r in change.upsert_rels if r.type != "HAS_PARAMETER")
-    nodes = tuple(n for n in change.upsert_nodes if "Parameter" not in n.labels)
-    report = check(validator, domain, GraphChange(upsert_nodes=nodes, upsert_rels=rels))
+    change = GraphChange(upsert_nodes=change.upsert_nodes,
+                         upsert_rels=change.upsert_rels + (RelRecord("HAS_PARAMETER", schema.uuid, domain.uuid("red_block")),))
+    report = check(validator, domain, change)
     assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="HAS_PARAMETER")
+
+
+def test_schema_requires_not_a_template_not_a_state(validator, domain, find):
+    schema, change = schema_records(domain=domain)
+    state = domain.current_state("gripper", Fact.parse("gripper_empty(gripper)"))
+    change = GraphChange(upsert_nodes=change.upsert_nodes,
+                         upsert_rels=change.upsert_rels + (RelRecord("REQUIRES_NOT", schema.uuid, state.uuid),))
+    report = check(validator, domain, change)
+    assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="REQUIRES_NOT")
 
 
 def test_template_argument_must_be_a_parameter(validator, domain, find):
@@ -348,12 +380,13 @@ def test_precedes_against_planned_time_rejected(validator, domain, plan, find):
     assert hits and hits[0].value == steps[2]
 
 
-def test_step_requires_grounded_states(validator, domain, plan, find):
+@pytest.mark.parametrize("relation", ["REQUIRES", "REQUIRES_NOT"])
+def test_step_requires_grounded_states(validator, domain, plan, find, relation):
     builder, steps = plan
     template = next(n for n in domain.change.upsert_nodes if "StateTemplate" in n.labels)
-    builder.rels.append(RelRecord("REQUIRES", steps[0], template.uuid))
+    builder.rels.append(RelRecord(relation, steps[0], template.uuid))
     report = validator.validate_plan(builder.nodes, builder.rels, domain.neighbourhood)
-    hits = find(report, focus=steps[0], shape="PlanStepShape", path="REQUIRES")
+    hits = find(report, focus=steps[0], shape="PlanStepShape", path=relation)
     assert hits and hits[0].value == template.uuid
 
 

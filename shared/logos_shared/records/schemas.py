@@ -17,6 +17,7 @@ from collections import defaultdict
 from collections.abc import Callable, Iterable
 
 from logos_shared.domain import DomainModel, Entity, Parameter, Predicate, Schema, TypeDef
+from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, PropertyValue, RelRecord
 from logos_shared.records._props import InvalidRecord, Props, put
 from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy, concept_uuid
@@ -102,15 +103,16 @@ def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: s
     return DomainModel(
         name=name,
         types=tuple(sorted(types, key=lambda t: t.name)),
-        predicates=_predicates(schemas),
+        predicates=_predicates(schemas, facts, {e.name: e.type for e in entities}),
         schemas=tuple(sorted(schemas, key=lambda s: s.name)),
         entities=tuple(sorted(entities, key=lambda e: e.name)),
         facts=facts,
     )
 
 
-def _predicates(schemas: list[Schema]) -> tuple[Predicate, ...]:
-    """Each predicate once, typed by the parameters of the first template that uses it."""
+def _predicates(schemas: list[Schema], facts: Iterable[Fact], kinds: dict[str, str]) -> tuple[Predicate, ...]:
+    """Each predicate once, typed by the parameters of the first template that uses it; a predicate
+    only the current state uses (a static fact no schema tests) is typed by the entities of its first fact."""
     predicates: dict[str, Predicate] = {}
     for schema in sorted(schemas, key=lambda s: s.name):
         typed = {p.name: p.type for p in schema.parameters}
@@ -118,6 +120,10 @@ def _predicates(schemas: list[Schema]) -> tuple[Predicate, ...]:
             if template.predicate not in predicates:
                 params = tuple(Parameter(f"?x{i}", typed.get(a, "Object")) for i, a in enumerate(template.args))
                 predicates[template.predicate] = Predicate(template.predicate, params)
+    for fact in sorted(facts):
+        if fact.predicate not in predicates:
+            params = tuple(Parameter(f"?x{i}", kinds.get(a, "Object")) for i, a in enumerate(fact.args))
+            predicates[fact.predicate] = Predicate(fact.predicate, params)
     return tuple(sorted(predicates.values(), key=lambda p: p.name))
 
 

@@ -1,0 +1,5 @@
+(define (problem bins-1)
+  (:domain bins)
+  (:objects b1 b2 - bin apple pear - item)
+  (:init (closed b1) (closed b2) (locked b2) (on-table apple) (on-table pear) (hand-free) (alarm))
+  (:goal (and (in apple b1) (in pear b1) (closed b1))))
