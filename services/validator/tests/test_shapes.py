@@ -258,13 +258,14 @@ def test_process_requires_points_at_a_condition(validator, domain, find):
     assert hits and hits[0].value == domain.uuid("red_block")
 
 
-def test_schema_requires_a_template_not_a_state(validator, domain, find):
+@pytest.mark.parametrize("relation", ["REQUIRES", "REQUIRES_NOT"])
+def test_schema_requires_a_template_not_a_state(validator, domain, find, relation):
     schema, change = schema_records(domain=domain)
     state = domain.current_state("gripper", Fact.parse("gripper_empty(gripper)"))
     change = GraphChange(upsert_nodes=change.upsert_nodes,
-                         upsert_rels=change.upsert_rels + (RelRecord("REQUIRES", schema.uuid, state.uuid),))
+                         upsert_rels=change.upsert_rels + (RelRecord(relation, schema.uuid, state.uuid),))
     report = check(validator, domain, change)
-    assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="REQUIRES")
+    assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path=relation)
 
 
 def test_schema_may_have_no_parameters(validator, domain):
@@ -281,15 +282,6 @@ def test_schema_parameters_are_parameters(validator, domain, find):
                          upsert_rels=change.upsert_rels + (RelRecord("HAS_PARAMETER", schema.uuid, domain.uuid("red_block")),))
     report = check(validator, domain, change)
     assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="HAS_PARAMETER")
-
-
-def test_schema_requires_not_a_template_not_a_state(validator, domain, find):
-    schema, change = schema_records(domain=domain)
-    state = domain.current_state("gripper", Fact.parse("gripper_empty(gripper)"))
-    change = GraphChange(upsert_nodes=change.upsert_nodes,
-                         upsert_rels=change.upsert_rels + (RelRecord("REQUIRES_NOT", schema.uuid, state.uuid),))
-    report = check(validator, domain, change)
-    assert find(report, focus=schema.uuid, shape="ProcessSchemaShape", path="REQUIRES_NOT")
 
 
 def test_template_argument_must_be_a_parameter(validator, domain, find):
