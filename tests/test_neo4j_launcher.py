@@ -6,6 +6,7 @@ import http.server
 import os
 import threading
 import signal
+from pathlib import Path
 
 import neo4j
 import pytest

@@ -3,10 +3,9 @@ scenario), whatever the timing. Its own module: the talos it starts must be the 
 
 from __future__ import annotations
 
-import time
-
 import pytest
 from conftest import ServiceProcess
+from support.waiting import wait_until
 
 from logos_shared.bus import Bus
 from logos_shared.errors import Unavailable
@@ -20,10 +19,8 @@ def test_an_armed_stop_takes_talos_down_right_after_the_step(config, router, tmp
     proc = ServiceProcess(["-m", "logos_talos.node"], tmp_path / "talos.log")
     try:
         with Bus(config.bus) as bus:
-            deadline = time.monotonic() + 90
-            while not bus.alive(talos.SERVICE):
-                assert proc.proc.poll() is None and time.monotonic() < deadline, proc.log.read_text()
-                time.sleep(0.05)
+            wait_until(lambda: bus.alive(talos.SERVICE), 90, "talos present",
+                       abort=lambda: proc.proc.poll() is not None and proc.log.read_text())
             after = talos.AfterStep(schema=pick_and_place()[0].schema)
             assert bus.call(talos.DISTURB, talos.Disturb(after=after, stop=True), timeout=CALL).armed
             first = bus.call(talos.EXECUTE, talos.Execute(step=pick_and_place()[0]), timeout=CALL).outcome
