@@ -20,10 +20,54 @@ def logos(tmp_path, *args):
                           text=True, timeout=60)
 
 
-@pytest.mark.parametrize("command", COMMANDS)
-def test_every_command_has_help(tmp_path, command):
-    result = logos(tmp_path, command, "--help")
-    assert result.returncode == 0 and "usage: logos" in result.stdout
+def test_every_command_has_help(tmp_path):
+    listing = logos(tmp_path, "--help")
+    assert listing.returncode == 0
+    for command in COMMANDS:
+        assert command in listing.stdout
+    why = logos(tmp_path, "why", "--help")
+    assert why.returncode == 0 and "--before STEP_B" in why.stdout and "plan id" in why.stdout
+
+
+def test_down_with_nothing_running_stops_nothing(tmp_path):
+    result = logos(tmp_path, "down")
+    assert result.returncode == 0 and "nothing to stop" in result.stdout
+
+
+def test_demo_knows_its_scenarios(tmp_path):
+    result = logos(tmp_path, "demo", "--scenario", "teleport")
+    assert result.returncode == 2
+    for name in ("pick-and-place", "obstacle", "surprise", "impossible", "service-down"):
+        assert name in result.stderr
+
+
+def test_plan_needs_a_request_or_pddl(tmp_path):
+    result = logos(tmp_path, "plan")
+    assert result.returncode == 2 and "--pddl DOMAIN PROBLEM" in result.stderr
+    missing = logos(tmp_path, "plan", "--pddl", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"))
+    assert missing.returncode == 2 and f"cannot read {tmp_path / 'd.pddl'}" in missing.stderr
+
+
+def test_an_unknown_domain_is_a_usage_error(tmp_path):
+    result = logos(tmp_path, "ontology", "load", "--domain", "kitchen")
+    assert result.returncode == 2 and "no domain file" in result.stderr and "kitchen" in result.stderr
+
+
+def test_schema_goes_to_standard_output(tmp_path):
+    import json
+
+    result = logos(tmp_path, "schema")
+    assert result.returncode == 0
+    keys = {e["key"] for e in json.loads(result.stdout)["x-endpoints"]}
+    assert {"logos/sophia/achieve", "logos/hermes/parse", "logos/talos/observe"} <= keys
+
+
+def test_debug_shows_the_traceback(tmp_path):
+    plain = logos(tmp_path, "state")
+    debug = logos(tmp_path, "--debug", "state")
+    assert plain.returncode == 3 and "Traceback" not in plain.stderr
+    assert debug.returncode != 0 and "Traceback (most recent call last)" in debug.stderr
+    assert "Unavailable" in debug.stderr and "logos up" in debug.stderr
 
 
 def test_nothing_running_is_exit_3_with_one_clear_line(tmp_path):
