@@ -6,7 +6,6 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 import uuid as uuid_mod
 
 import neo4j
@@ -287,14 +286,16 @@ def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, bu
     threads = [threading.Thread(target=slow) for _ in range(2)]
     for t in threads:
         t.start()
-    deadline = time.monotonic() + 30
-    while True:  # both query slots taken: a third query is refused at once, not queued
+    def refused() -> Unavailable | None:
         try:
             bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one"))
         except Unavailable as exc:
-            assert exc.detail.get("limit") == "query_slots"
-            break
-        assert time.monotonic() < deadline, "the slow queries never held both slots"
+            return exc
+        return None
+
+    # both query slots taken: a third query is refused at once, not queued
+    refusal = wait_until(refused, 30, "a query refused while the slow ones hold both slots")
+    assert refusal.detail.get("limit") == "query_slots"
     assert bus.call(hcg.LIST_PLANS, hcg.ListPlans()) is not None  # other callers are still served
     for t in threads:
         t.join()
@@ -400,3 +401,49 @@ def test_the_second_validator_serves_when_the_first_leaves(bus, loaded, hcg_serv
                        "only one validator present")
     assert alone[0][1].endswith(str(second_validator.proc.pid)), alone
     commits_are_validated(bus, "second")
+
+
+def test_a_commit_killed_between_neo4j_and_milvus_is_reconciled_at_restart(config, bus, loaded, hcg_services):
+    """kill -9 hcg-store once a large commit's Neo4j transaction is visible (Milvus is still embedding it);
+    the restarted hcg-store brings Milvus back into agreement with Neo4j before it serves."""
+    import os
+    import signal
+
+    from conftest import ServiceProcess, _wait_present
+
+    batch = [NodeRecord(uid(), ("Concept",), {"name": f"Gadget{i}", "description": f"gadget number {i}, a small "
+                                              f"brass instrument for measuring tide height at harbour {i}"})
+             for i in range(600)]
+    store = hcg_services["hcg-store"]
+    outcome: list = []
+
+    def commit():
+        try:
+            outcome.append(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=tuple(batch))), timeout=120))
+        except Exception as exc:  # noqa: BLE001 - the killed store never answers
+            outcome.append(exc)
+
+    writer = threading.Thread(target=commit)
+    writer.start()
+    uuids = [n.uuid for n in batch]
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        def committed() -> bool:
+            records, _, _ = driver.execute_query("MATCH (n:Node) WHERE n.uuid IN $u RETURN count(n) AS c", u=uuids)
+            return records[0]["c"] == len(uuids)
+
+        wait_until(committed, 120, "the batch committed in Neo4j", abort=lambda: outcome and f"reply {outcome}")
+    os.kill(store.proc.pid, signal.SIGKILL)
+    writer.join()
+    store.stop()
+    assert not isinstance(outcome[0], hcg.Committed), "hcg-store finished the commit before it was killed"
+
+    hcg_services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], store.log)
+    _wait_present(config, "hcg-store", hcg_services["hcg-store"], 180)
+    started = store.log.read_text().rsplit("Milvus reconciled with Neo4j:", 1)[1].split("\n", 1)[0]
+    assert int(started.split()[0]) > 0, f"nothing was missing from Milvus: {started}"
+    again = bus.call(hcg.RESYNC, hcg.Resync(), timeout=120)
+    assert (again.embedded, again.removed) == (0, 0) and again.total == node_count(config)
+    hits = bus.call(hcg.SEARCH, hcg.Search(text=batch[-1].properties["description"], limit=1)).hits
+    assert hits[0].uuid == batch[-1].uuid
+    delete = GraphChange(delete_nodes=tuple(uuids))
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=delete), timeout=120), hcg.Committed)

@@ -20,6 +20,8 @@ from logos_shared.node import Node, run_node
 from logos_shared.ontology import load_ontology
 
 
+log = logging.getLogger("logos.hcg_store")
+
 VALIDATION_TIMEOUT_S = 30.0
 """A large change (a whole domain) takes the validator longer than an ordinary call."""
 
@@ -45,6 +47,10 @@ class HcgStoreNode(Node):
         store.ensure_schema()
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
         self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        # a commit cut short after its Neo4j transaction (a crash, a kill) left Milvus behind: catch up
+        synced = self.hcg.resync()
+        log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", synced.embedded,
+                 synced.removed, synced.total)
         hcg = self.hcg
         self.serve(msg.GET_NODE, lambda r: msg.NodeReply(node=hcg.node(r.uuid)))
         self.serve(msg.GET_NEIGHBOURHOOD, lambda r: msg.Subgraph(*hcg.neighbourhood(r.uuid, r.depth)))
