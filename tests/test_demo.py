@@ -18,10 +18,11 @@ from logos_shared.config import load_config
 from logos_shared.domain import Goal
 from logos_shared.facts import Fact
 from logos_shared.messages import hcg_store as hcg
-from logos_shared.messages import sophia
+from logos_shared.messages import hermes, sophia, talos
 from logos_shared.topology import service
 
 from conftest import free_port
+from support.waiting import wait_subscribed
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -34,7 +35,8 @@ def user(tmp_path_factory):
         env.pop(key, None)
     env.update(LOGOS_HOME=str(tmp_path_factory.mktemp("demo-home")),
                LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
-               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m")
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m",
+               LOGOS_CALL_TIMEOUT="30")  # a shared machine can be slow; the tests check behaviour, not speed
     yield env
     logos(env, "down")
 
@@ -45,8 +47,6 @@ def running(user, stack_config):
     if logos(user, "status").returncode != 0:
         assert logos(user, "up").returncode == 0
     assert logos(user, "ontology", "load").returncode == 0
-    from logos_shared.messages import talos
-
     with Bus(stack_config.bus) as bus:
         bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
     return user
@@ -76,7 +76,43 @@ def stack_config(user, monkeypatch):
     return load_config()
 
 
-def test_pick_and_place_demo(user):
+@pytest.fixture()
+def stack_up(user, stack_config):
+    """The user's stack is running before the demo starts (so that the test can watch the world)."""
+    if logos(user, "status").returncode != 0:
+        assert logos(user, "up").returncode == 0
+    return stack_config
+
+
+def outcome_world(bus: Bus):
+    """What talos's physics shows now, and the scene the HCG's entities describe (bin and block geometry)."""
+    from logos_talos.scene_from_graph import scene_from_records
+
+    observed = bus.call(talos.OBSERVE, talos.Observe(), timeout=60).state
+    graph = bus.call(hcg.GET_ENTITIES, hcg.GetEntities(), timeout=30)
+    return observed, scene_from_records(graph.nodes, graph.rels)
+
+
+def assert_resting_in_the_bin(bus: Bus, block: str = "red_block", bin_name: str = "target_bin") -> None:
+    """The block's body lies inside the bin's walls, flat on its floor, let go, and the HCG says so."""
+    observed, scene = outcome_world(bus)
+    box = next(b for b in scene.bins if b.name == bin_name)
+    cube = next(b for b in scene.blocks if b.name == block)
+    x, y, z = observed.poses[block].position
+    inner_x, inner_y = box.inner_half_extents
+    assert abs(x - box.pose.position[0]) <= inner_x - cube.size[0] / 2 + 0.002, (x, box)
+    assert abs(y - box.pose.position[1]) <= inner_y - cube.size[1] / 2 + 0.002, (y, box)
+    assert z == pytest.approx(box.floor_top_z + cube.size[2] / 2, abs=0.003), (z, box.floor_top_z)
+    assert Fact("gripper_empty", ("gripper",)) in observed.facts
+    current = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity=block), timeout=30).facts
+    assert current == (Fact("in", (block, bin_name)),)
+
+
+def assert_nothing_running(env) -> None:
+    assert query(env, "MATCH (n) WHERE n.status = 'running' RETURN count(n)") == [[0]]
+
+
+def test_pick_and_place_demo(user, stack_config):
     result = logos(user, "demo")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
@@ -98,9 +134,12 @@ def test_pick_and_place_demo(user):
         ["in(red_block, target_bin)"]]
     done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
     assert done and {row[0] for row in done} == {"done"}
+    with Bus(stack_config.bus) as bus:
+        assert_resting_in_the_bin(bus)
+    assert_nothing_running(user)
 
 
-def test_obstacle_is_found_in_rehearsal_and_avoided(user):
+def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     result = logos(user, "demo", "--scenario", "obstacle")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
@@ -109,34 +148,83 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user):
     failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
                          "RETURN s.action, s.description")
     assert any(row[0] == "MoveToPlace" and "pillar" in row[1] for row in failed)
+    with Bus(stack_config.bus) as bus:
+        assert_resting_in_the_bin(bus)
+        observed, scene = outcome_world(bus)
+    assert "pillar" in {o.name for o in scene.obstacles}
+    assert not any("pillar" in pair for pair in observed.contacts)
+    assert_nothing_running(user)
 
 
-def test_surprise_push_is_noticed_and_replanned(user):
-    result = logos(user, "demo", "--scenario", "surprise")
-    out = result.stdout
-    assert result.returncode == 0, out + result.stderr
+def test_surprise_push_is_noticed_and_replanned(user, stack_up):
+    samples: list[talos.WorldSample] = []
+    with Bus(stack_up.bus) as bus, bus.subscribe(talos.WORLD_STATES, samples.append):
+        wait_subscribed(stack_up.bus, talos.WORLD_STATES)
+        result = logos(user, "demo", "--scenario", "surprise")
+        out = result.stdout
+        assert result.returncode == 0, out + result.stderr
+        assert_resting_in_the_bin(bus)
+    from logos_shared.ontology import default_domain_path, load_domain
+    from logos_talos.scene_from_graph import scene_from_records
+
+    domain = load_domain(default_domain_path())
+    start = next(b for b in scene_from_records(domain.upsert_nodes, domain.upsert_rels).blocks if b.name == "red_block")
+    real = [s for s in samples if s.source != "imagined"]
+    pushed = next(i for i, s in enumerate(real) if s.source == "pushed")
+    push = real[pushed]
+    # pushed when the gripper had reached the red block (still where the scene put it), 12 cm along x
+    x0, y0, _ = start.pose.position
+    x1, y1, _ = push.state.poses["red_block"].position
+    assert push.state.tool_position[0] == pytest.approx(x0, abs=0.01)
+    assert push.state.tool_position[1] == pytest.approx(y0, abs=0.01)
+    assert x1 - x0 == pytest.approx(0.12, abs=0.01) and y1 == pytest.approx(y0, abs=0.01)
+    assert push.state.holds("on(red_block, table)") and not push.state.holds("arm_at(gripper, red_block)")
+    # the replanned steps went to the block where it was pushed to
+    assert any(s.source == "executed" and s.step.schema == "MoveToPreGrasp"
+               and s.state.tool_position[0] == pytest.approx(x1, abs=0.01) for s in real[pushed + 1:])
     assert "surprise: pushed the red block" in out
     mismatch = out.index(" mismatch ")
     assert "missing arm_at(gripper, red_block)" in out[mismatch:]
     assert out.index("replanning", mismatch) < out.index("goal achieved")
+    assert_nothing_running(user)
 
 
-def test_impossible_goal_reports_no_plan_and_executes_nothing(user):
+def test_impossible_goal_reports_no_plan_and_executes_nothing(user, stack_up):
     result = logos(user, "demo", "--scenario", "impossible")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     assert re.search(r"no plan: .*in\(table, target_bin\) is unreachable", out)
     assert "executing" not in stages(out)
+    # the world and the HCG are as the demo's set-up left them: the domain's initial state
+    from logos_shared.ontology import default_domain_path, load_domain
+
+    domain = load_domain(default_domain_path())
+    names = {n.uuid: n.properties.get("name") for n in domain.upsert_nodes}
+    initial = {names[r.end] for r in domain.upsert_rels if r.type == "HAS_STATE" and r.properties.get("current")}
+    with Bus(stack_up.bus) as bus:
+        observed = bus.call(talos.OBSERVE, talos.Observe(), timeout=60).state
+        current = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(), timeout=30).facts
+        fresh = bus.call(talos.RESET, talos.Reset(), timeout=60).state  # the world as it was built
+    assert {str(f) for f in current} == initial
+    assert observed.time == fresh.time and set(observed.facts) == set(fresh.facts)
+    for body, pose in fresh.poses.items():
+        assert observed.poses[body].position == pytest.approx(pose.position, abs=1e-4), body
+    assert query(user, "MATCH (s:PlanStep) WHERE s.status IN ['done', 'executing'] AND "
+                       "EXISTS { (p:Plan)-[:HAS_STEP]->(s) WHERE 'in(table, target_bin)' IN p.goal } "
+                       "RETURN count(s)") == [[0]]
+    assert_nothing_running(user)
 
 
-def test_talos_down_mid_plan(user):
+def test_talos_down_mid_plan(user, stack_config):
     result = logos(user, "demo", "--scenario", "service-down")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
     assert "talos stopped" in out
     assert re.search(r"failed .*talos", out)
     assert out.index("talos restarted") < out.rindex("goal achieved")
-    assert query(user, "MATCH (n) WHERE n.status = 'running' RETURN count(n)") == [[0]]
+    assert_nothing_running(user)
+    with Bus(stack_config.bus) as bus:
+        assert_resting_in_the_bin(bus)
 
 
 def test_plan_query_explain_and_restart(running, stack_config):
@@ -160,7 +248,11 @@ def test_plan_query_explain_and_restart(running, stack_config):
     last = len(plan.steps) - 1
     order = logos(user, "--json", "why", reply.plan_id, "0", "--before", str(last))
     assert order.returncode == 0, order.stderr
-    assert json.loads(order.stdout)["answers"][0]["type"] in ("ordering_explanation", "not_ordered")
+    # step 0 (the move to the block) makes what the grasp needs, which makes what the release needs
+    assert json.loads(order.stdout)["answers"][0]["type"] == "ordering_explanation", order.stdout
+    reverse = logos(user, "--json", "why", reply.plan_id, str(last), "--before", "0")
+    assert reverse.returncode == 0, reverse.stderr
+    assert json.loads(reverse.stdout)["answers"][0]["type"] == "not_ordered", reverse.stdout
 
     from logos_apollo.client import GoalFollower
 
@@ -264,3 +356,78 @@ def test_logos_scene_load(running):
     broken.write_text('[[blocks]]\nname = "x"\npose = { position = [0, 0] }\n')
     bad = logos(running, "scene", "load", str(broken))
     assert bad.returncode == 2 and "blocks" in bad.stderr
+
+
+def test_demo_with_the_formal_goal(user, stack_config):
+    result = logos(user, "demo", "--formal")
+    out = result.stdout
+    assert result.returncode == 0, out + result.stderr
+    assert "goal (formal): in(red_block, target_bin)" in out and "goal achieved" in out
+    with Bus(stack_config.bus) as bus:
+        assert bus.call(hermes.HEALTH, hermes.HEALTH.request(), timeout=30)  # hermes ran, and was not asked
+        assert_resting_in_the_bin(bus)
+
+
+def test_logos_goal_formal_and_logos_state(running, stack_config):
+    user = running
+    before = json.loads(logos(user, "--json", "state", "blue_block").stdout)
+    assert before == {"entity": "blue_block", "facts": ["on(blue_block, table)"]}
+    result = logos(user, "goal", "--formal", "in(blue_block, target_bin)")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "goal achieved" in result.stdout and "confidence" not in result.stdout  # hermes was not asked
+    after = logos(user, "--json", "state", "blue_block")
+    assert json.loads(after.stdout)["facts"] == ["in(blue_block, target_bin)"]
+    shown = logos({**user, "COLUMNS": "200"}, "state", "blue_block")
+    assert shown.returncode == 0 and "in(blue_block, target_bin)" in shown.stdout and "table" not in shown.stdout
+    world = json.loads(logos(user, "--json", "state").stdout)["facts"]
+    assert "in(blue_block, target_bin)" in world and "on(red_block, table)" in world
+    unknown = logos(user, "state", "unicorn")
+    assert unknown.returncode == 1 and "no entity named 'unicorn'" in unknown.stderr
+    with Bus(stack_config.bus) as bus:
+        assert_resting_in_the_bin(bus, "blue_block")
+
+
+def test_an_unsure_reading_is_confirmed_at_the_terminal(running):
+    """'flat support' grounds only by meaning, below hermes's confidence threshold: logos asks."""
+    from support.terminal import Terminal
+
+    request = "put the green block on the flat support"
+    args = [sys.executable, "-m", "logos_apollo.cli", "plan", request]
+    plans_before = len(json.loads(logos(running, "--json", "plans").stdout)["plans"])
+    declined = Terminal(args, running)
+    declined.expect("Did you mean")
+    assert "on(green_block, table)" in declined.output
+    declined.type("n")
+    assert declined.finish() == 1 and "cancelled" in declined.output
+    assert len(json.loads(logos(running, "--json", "plans").stdout)["plans"]) == plans_before
+
+    confirmed = Terminal(args, running)
+    confirmed.expect("[y/N]")
+    confirmed.type("y")
+    code = confirmed.finish()
+    assert "cancelled" not in confirmed.output and "received" in confirmed.output, confirmed.output
+    assert code == 0, confirmed.output
+
+    piped = logos(running, "plan", request)  # no terminal to ask on
+    assert piped.returncode == 1 and "confirm with --yes" in piped.stderr
+
+
+def test_logos_plan_pddl_refuses_what_the_hcg_cannot_hold(running, tmp_path):
+    domain = tmp_path / "switches.pddl"
+    domain.write_text("""(define (domain switches)
+  (:requirements :strips :conditional-effects)
+  (:predicates (on ?x) (linked ?x ?y))
+  (:action flip :parameters (?x)
+    :precondition (not (on ?x))
+    :effect (and (on ?x) (forall (?y) (when (linked ?x ?y) (on ?y))))))
+""")
+    problem = tmp_path / "p.pddl"
+    problem.write_text("(define (problem p) (:domain switches) (:objects a b) (:init (linked a b)) "
+                       "(:goal (and (on a) (on b))))")
+    before = query(running, "MATCH (n) RETURN count(n)")[0][0]
+    result = logos(running, "plan", "--pddl", str(domain), str(problem))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert re.search(r"(forall|when|conditional|quantif)", result.stderr, flags=re.I), result.stderr
+    assert re.search(r"line \d+", result.stderr), result.stderr
+    assert query(running, "MATCH (n) RETURN count(n)")[0][0] == before
