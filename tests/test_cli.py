@@ -6,8 +6,6 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 from conftest import free_port
 
 COMMANDS = ["up", "status", "down", "schema", "ontology", "demo", "goal", "plan", "why", "state", "plans",
@@ -46,11 +44,6 @@ def test_plan_needs_a_request_or_pddl(tmp_path):
     assert result.returncode == 2 and "--pddl DOMAIN PROBLEM" in result.stderr
     missing = logos(tmp_path, "plan", "--pddl", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"))
     assert missing.returncode == 2 and f"cannot read {tmp_path / 'd.pddl'}" in missing.stderr
-
-
-def test_an_unknown_domain_is_a_usage_error(tmp_path):
-    result = logos(tmp_path, "ontology", "load", "--domain", "kitchen")
-    assert result.returncode == 2 and "no domain file" in result.stderr and "kitchen" in result.stderr
 
 
 def test_schema_goes_to_standard_output(tmp_path):

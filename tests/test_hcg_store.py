@@ -10,6 +10,7 @@ import uuid as uuid_mod
 
 import neo4j
 import pytest
+from conftest import ServiceProcess, _wait_present
 
 from logos_shared.errors import BadRequest, NotFound, Timeout, Unavailable
 from logos_shared.facts import Fact
@@ -30,12 +31,21 @@ def node_count(config) -> int:
 
 
 @pytest.fixture(scope="module")
-def loaded(config, hcg_services):
+def talos_proc(config, router):
+    """talos, which `logos ontology load` asks to check a domain against its skills."""
+    proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos-hcg-store.log")
+    _wait_present(config, "talos", proc, 90)
+    yield proc
+    proc.stop()
+
+
+@pytest.fixture(scope="module")
+def loaded(config, hcg_services, talos_proc):
     """The pick-and-place domain loaded through `logos ontology load`, as a user would."""
     result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "loaded pick_and_place.ttl" in result.stdout
+    assert "loaded pick_and_place:" in result.stdout
     return load_domain(default_domain_path())
 
 

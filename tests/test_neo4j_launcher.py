@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import http.server
 import os
-import threading
 import signal
+import threading
 from pathlib import Path
 
 import neo4j

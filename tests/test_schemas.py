@@ -26,7 +26,8 @@ ENDPOINT_KEYS = {
     "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
     "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
     "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
-    "logos/talos/execute", "logos/talos/health", "logos/talos/load_scene", "logos/talos/observe",
+    "logos/talos/check_domain", "logos/talos/disturb", "logos/talos/execute", "logos/talos/health",
+    "logos/talos/load_scene", "logos/talos/observe",
     "logos/talos/push", "logos/talos/reset", "logos/talos/simulate",
     "logos/validator/health", "logos/validator/validate_change", "logos/validator/validate_plan",
 }

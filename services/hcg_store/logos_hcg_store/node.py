@@ -52,6 +52,8 @@ class HcgStoreNode(Node):
         log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", synced.embedded,
                  synced.removed, synced.total)
         hcg = self.hcg
+        if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds
+            log.info("semantic index created; rebuilding it from Neo4j: %s", hcg.resync())
         self.serve(msg.GET_NODE, lambda r: msg.NodeReply(node=hcg.node(r.uuid)))
         self.serve(msg.GET_NEIGHBOURHOOD, lambda r: msg.Subgraph(*hcg.neighbourhood(r.uuid, r.depth)))
         self.serve(msg.FIND_CAUSES, lambda r: msg.Processes(processes=hcg.schemas_causing(r.state)))
@@ -62,7 +64,7 @@ class HcgStoreNode(Node):
         self.serve(msg.QUERY, hcg.query)
         self.serve(msg.LIST_PLANS, lambda r: msg.Subgraph(nodes=hcg.plans()))
         self.serve(msg.GET_PLAN, lambda r: msg.Subgraph(*hcg.plan(r.plan)))
-        self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels)))
+        self.serve(msg.SEARCH, lambda r: msg.SearchReply(hits=hcg.search(r.text, r.limit, r.labels, r.scope)))
         self.serve(msg.RESYNC, lambda r: hcg.resync())
         self.serve(msg.COMMIT, lambda r: hcg.commit(r.change, r.reason))
 
