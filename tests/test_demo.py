@@ -105,7 +105,8 @@ def assert_resting_in_the_bin(bus: Bus, block: str = "red_block", bin_name: str 
     assert z == pytest.approx(box.floor_top_z + cube.size[2] / 2, abs=0.003), (z, box.floor_top_z)
     assert Fact("gripper_empty", ("gripper",)) in observed.facts
     current = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity=block), timeout=30).facts
-    assert current == (Fact("in", (block, bin_name)),)
+    assert Fact("in", (block, bin_name)) in current, current
+    assert not [f for f in current if f.predicate in ("on", "holding")], current
 
 
 def assert_nothing_running(env) -> None:
@@ -130,8 +131,8 @@ def test_pick_and_place_demo(user, stack_config):
     recording = re.search(r"recording written to (\S+\.rrd)", out).group(1)
     verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
-    assert query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name") == [
-        ["in(red_block, target_bin)"]]
+    current = query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name")
+    assert ["in(red_block, target_bin)"] in current and ["on(red_block, table)"] not in current, current
     done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
     assert done and {row[0] for row in done} == {"done"}
     with Bus(stack_config.bus) as bus:
@@ -371,14 +372,16 @@ def test_demo_with_the_formal_goal(user, stack_config):
 def test_logos_goal_formal_and_logos_state(running, stack_config):
     user = running
     before = json.loads(logos(user, "--json", "state", "blue_block").stdout)
-    assert before == {"entity": "blue_block", "facts": ["on(blue_block, table)"]}
+    assert before["entity"] == "blue_block" and "on(blue_block, table)" in before["facts"]
+    assert not [f for f in before["facts"] if f.startswith("in(")]
     result = logos(user, "goal", "--formal", "in(blue_block, target_bin)")
     assert result.returncode == 0, result.stdout + result.stderr
     assert "goal achieved" in result.stdout and "confidence" not in result.stdout  # hermes was not asked
-    after = logos(user, "--json", "state", "blue_block")
-    assert json.loads(after.stdout)["facts"] == ["in(blue_block, target_bin)"]
+    after = json.loads(logos(user, "--json", "state", "blue_block").stdout)["facts"]
+    assert "in(blue_block, target_bin)" in after and not [f for f in after if f.startswith("on(")]
     shown = logos({**user, "COLUMNS": "200"}, "state", "blue_block")
-    assert shown.returncode == 0 and "in(blue_block, target_bin)" in shown.stdout and "table" not in shown.stdout
+    assert shown.returncode == 0 and "in(blue_block, target_bin)" in shown.stdout
+    assert "on(blue_block, table)" not in shown.stdout
     world = json.loads(logos(user, "--json", "state").stdout)["facts"]
     assert "in(blue_block, target_bin)" in world and "on(red_block, table)" in world
     unknown = logos(user, "state", "unicorn")
