@@ -6,13 +6,11 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
-import time
 
 import neo4j
 import pytest
-from conftest import ServiceProcess
+from conftest import ServiceProcess, _wait_present
 
-from logos_shared.bus import Bus
 from logos_shared.messages import talos
 from logos_shared.ontology import default_domain_path
 
@@ -20,12 +18,7 @@ from logos_shared.ontology import default_domain_path
 @pytest.fixture(scope="module")
 def talos_proc(config, router):
     proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos-domains.log")
-    with Bus(config.bus) as probe:
-        deadline = time.monotonic() + 90
-        while not probe.alive(talos.SERVICE):
-            assert proc.proc.poll() is None, f"talos exited:\n{proc.log.read_text()}"
-            assert time.monotonic() < deadline, "talos not present after 90 s"
-            time.sleep(0.05)
+    _wait_present(config, talos.SERVICE, proc, 90)
     yield proc
     assert proc.stop() == 0, proc.log.read_text()
 

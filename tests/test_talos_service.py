@@ -12,7 +12,6 @@ import pytest
 from conftest import ServiceProcess, _wait_present
 from support.waiting import wait_subscribed
 
-from logos_shared.bus import Bus
 from logos_shared.errors import BadRequest, NotFound, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange

@@ -48,6 +48,10 @@ class HcgStoreNode(Node):
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder(),
                                    store.ontology)
         self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        # a commit cut short after its Neo4j transaction (a crash, a kill) left Milvus behind: catch up
+        synced = self.hcg.resync()
+        log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", synced.embedded,
+                 synced.removed, synced.total)
         hcg = self.hcg
         if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds
             log.info("semantic index created; rebuilding it from Neo4j: %s", hcg.resync())
