@@ -558,7 +558,7 @@ def test_several_validators_can_be_present_at_once(bus, loaded, second_validator
         commits_are_validated(bus, f"both{i}")
 
 
-@pytest.mark.xfail(strict=False, raises=Timeout, reason=(
+@pytest.mark.xfail(strict=False, raises=(Timeout, Unavailable), reason=(
     "a Zenoh client session that has routed a query to one of several queryables of a key may keep routing "
     "to it after it leaves (eclipse-zenoh 1.10.2; a fresh session routes to the one left): hcg-store's "
     "long-lived session then times out on validate_change. Whether the first commit reached the validator "
