@@ -129,7 +129,7 @@ def test_invalid_change_is_rejected_and_writes_nothing(config, bus, loaded):
     reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
     assert isinstance(reply, hcg.Rejected)
     paths = {v.path for v in reply.violations if v.focus_node == process.uuid}
-    assert {"REQUIRES", "CAUSES"} <= paths
+    assert "CAUSES|DELETES" in paths  # a process with no effect
     assert node_count(config) == before
     with pytest.raises(NotFound):
         bus.call(hcg.GET_NODE, hcg.GetNode(uuid=process.uuid))

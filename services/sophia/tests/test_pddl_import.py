@@ -62,6 +62,19 @@ def test_deletes_only_and_negative_only_actions_are_imported():
     assert ("open-bin", ("b1",)) in [(s.schema, s.args) for s in plan.steps]
 
 
+def test_constants_in_action_bodies_read_back():
+    domain = """(define (domain d) (:requirements :strips :typing) (:types place) (:constants home - place)
+      (:predicates (at ?p - place) (visited ?p - place))
+      (:action go :parameters (?p - place) :precondition (at home)
+        :effect (and (at ?p) (not (at home)) (visited ?p))))"""
+    problem = "(define (problem p1) (:domain d) (:objects shop - place) (:init (at home)) (:goal (visited shop)))"
+    model, goal = pddl.loads(domain, problem)
+    change, _ = pddl_import.import_change(model, goal, pddl_import.scope_of(model, "p1"))
+    assert ShapeValidator().validate(change).conforms
+    back = domain_model(change.upsert_nodes, change.upsert_rels)
+    assert [(s.schema, s.args) for s in solve(back, goal).plan.steps] == [("go", ("shop",))]
+
+
 def test_an_action_without_any_effect_is_refused():
     domain = """(define (domain d) (:requirements :strips) (:predicates (p ?x) (q ?x))
       (:action look :parameters (?x) :precondition (p ?x) :effect (and))

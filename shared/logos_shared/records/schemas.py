@@ -111,19 +111,22 @@ def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: s
 
 
 def _predicates(schemas: list[Schema], facts: Iterable[Fact], kinds: dict[str, str]) -> tuple[Predicate, ...]:
-    """Each predicate once, typed by the parameters of the first template that uses it; a predicate
-    only the current state uses (a static fact no schema tests) is typed by the entities of its first fact."""
+    """Each predicate once, typed by its first use: the templates of the schemas (by name), then the
+    current facts (a static predicate no schema tests). An argument takes the type of the schema
+    parameter it names, else of the entity it names (a constant)."""
     predicates: dict[str, Predicate] = {}
+
+    def note(fact: Fact, typed: dict[str, str]) -> None:
+        if fact.predicate not in predicates:
+            params = tuple(Parameter(f"?x{i}", typed.get(a) or kinds.get(a, "Object")) for i, a in enumerate(fact.args))
+            predicates[fact.predicate] = Predicate(fact.predicate, params)
+
     for schema in sorted(schemas, key=lambda s: s.name):
         typed = {p.name: p.type for p in schema.parameters}
         for template in schema.requires + schema.requires_not + schema.causes + schema.deletes:
-            if template.predicate not in predicates:
-                params = tuple(Parameter(f"?x{i}", typed.get(a, "Object")) for i, a in enumerate(template.args))
-                predicates[template.predicate] = Predicate(template.predicate, params)
+            note(template, typed)
     for fact in sorted(facts):
-        if fact.predicate not in predicates:
-            params = tuple(Parameter(f"?x{i}", kinds.get(a, "Object")) for i, a in enumerate(fact.args))
-            predicates[fact.predicate] = Predicate(fact.predicate, params)
+        note(fact, {})
     return tuple(sorted(predicates.values(), key=lambda p: p.name))
 
 
