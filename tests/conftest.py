@@ -24,6 +24,16 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
+def user_env(home: Path, **extra: str) -> dict[str, str]:
+    """The environment of a user with their own home and private ports, as the demo tests run it."""
+    env = dict(os.environ)
+    for key in ("LOGOS_NEO4J_URI", "LOGOS_NEO4J_PASSWORD"):
+        env.pop(key, None)
+    env.update(LOGOS_HOME=str(home), LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", **extra)
+    return env
+
+
 @pytest.fixture(scope="session")
 def stack_env(tmp_path_factory) -> dict[str, str]:
     """Environment for every process of the test stack: a private home and private ports."""
@@ -115,6 +125,33 @@ def hcg_services(config, router, neo4j_server):
     yield started
     for proc in reversed(list(started.values())):
         proc.stop()
+
+
+MILVUS_PYTHON = TESTS.parent / ".venv-milvus" / "bin" / "python"
+
+
+@pytest.fixture(scope="session")
+def milvus_server(tmp_path_factory) -> str:
+    """A Milvus standalone server (PyPI `milvus`, in .venv-milvus) on a private port; yields its URI."""
+    if not MILVUS_PYTHON.exists():
+        pytest.fail(f"{MILVUS_PYTHON} is missing: run scripts/setup")
+    base = tmp_path_factory.mktemp("milvus-server")
+    log = base / "wrapper.log"
+    with open(log, "ab") as out:
+        proc = subprocess.Popen([str(MILVUS_PYTHON), str(TESTS / "support" / "milvus_server.py"), str(base),
+                                 str(free_port())], stdout=out, stderr=subprocess.STDOUT)
+    try:
+        ready = base / "ready"
+        wait_until(ready.exists, 300, "the Milvus server ready",
+                   abort=lambda: proc.poll() is not None and f"it exited:\n{log.read_text()}")
+        yield ready.read_text().strip()
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 @pytest.fixture()

@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import msgspec
@@ -24,6 +23,7 @@ from logos_shared.messages.base import health_endpoint
 from logos_shared.world import Step
 
 from conftest import HARNESS, TESTS, ServiceProcess, _wait_present, free_port
+from support.waiting import wait_until
 
 ROGUE = TESTS / "support" / "rogue.py"
 FORGED = "forged by a rogue process"
@@ -99,9 +99,8 @@ def test_only_a_service_answers_its_own_keys(network, role, service, verb, allow
         with Bus(network.bus, role=HARNESS) as caller:
             # the rogue declared the target first, then its own health: once the health answers, the
             # router has seen both declarations
-            deadline = time.monotonic() + 30
-            while isinstance(_answered(caller, health_endpoint(role), health_endpoint(role).request()), LogosError):
-                assert time.monotonic() < deadline, "the rogue's own health never answered"
+            wait_until(lambda: not isinstance(_answered(caller, health_endpoint(role), health_endpoint(role).request()),
+                                              LogosError), 30, "the rogue's own health answering")
             outcome = _answered(caller, target, _sample_request(target))
     finally:
         rogue.stop()
@@ -130,10 +129,8 @@ def test_only_sophia_publishes_progress(network):
                   Rogue(network, "operator", "publish", "forged-by-operator"),
                   Rogue(network, "sophia", "publish", "control")]
         try:
-            deadline = time.monotonic() + 30
-            while received.count("control") < 50:  # the forgers have been publishing all along
-                assert time.monotonic() < deadline, f"the control events did not arrive: {received[:5]}"
-                time.sleep(0.05)
+            # the forgers have been publishing all along
+            wait_until(lambda: received.count("control") >= 50, 30, f"the control events arriving ({received[:5]})")
         finally:
             for rogue in rogues:
                 rogue.stop()

@@ -19,14 +19,16 @@ SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes"}
 
 ENDPOINT_KEYS = {
     "logos/hcg-store/commit", "logos/hcg-store/find_causes", "logos/hcg-store/get_current_state",
-    "logos/hcg-store/get_domain_model", "logos/hcg-store/get_entities", "logos/hcg-store/get_neighbourhood",
+    "logos/hcg-store/get_concepts", "logos/hcg-store/get_domain_model", "logos/hcg-store/get_entities",
+    "logos/hcg-store/get_neighbourhood",
     "logos/hcg-store/get_node", "logos/hcg-store/get_plan", "logos/hcg-store/get_requirements",
     "logos/hcg-store/health", "logos/hcg-store/list_plans", "logos/hcg-store/query", "logos/hcg-store/resync",
     "logos/hcg-store/search",
     "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
     "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
     "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
-    "logos/talos/execute", "logos/talos/health", "logos/talos/load_scene", "logos/talos/observe",
+    "logos/talos/check_domain", "logos/talos/disturb", "logos/talos/execute", "logos/talos/health",
+    "logos/talos/load_scene", "logos/talos/observe",
     "logos/talos/push", "logos/talos/reset", "logos/talos/simulate",
     "logos/validator/health", "logos/validator/validate_change", "logos/validator/validate_plan",
 }

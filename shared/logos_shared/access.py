@@ -49,7 +49,7 @@ ROLES: tuple[Role, ...] = (
          publishes=("hcg/changes",)),
     Role("talos", serves=("talos",), calls=(("hcg-store", "get_entities"),), publishes=("world/states",)),
     Role("hermes", serves=("hermes",),
-         calls=tuple(("hcg-store", v) for v in ("search", "get_entities", "get_domain_model", "get_neighbourhood")),
+         calls=tuple(("hcg-store", v) for v in ("search", "get_entities", "get_concepts", "get_domain_model")),
          subscribes=("hcg/changes",)),
     Role("sophia", serves=("sophia",),
          calls=(*(("hcg-store", v) for v in (*_HCG_READS, "commit")),

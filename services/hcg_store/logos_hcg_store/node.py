@@ -45,8 +45,13 @@ class HcgStoreNode(Node):
             raise Unavailable(f"cannot reach Neo4j at {uri}: {exc}", uri=uri) from exc
         store = GraphStore(self.driver, self.config.neo4j.database, load_ontology())
         store.ensure_schema()
-        self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
+        self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder(),
+                                   store.ontology)
         self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        # a commit cut short after its Neo4j transaction (a crash, a kill) left Milvus behind: catch up
+        synced = self.hcg.resync()
+        log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", synced.embedded,
+                 synced.removed, synced.total)
         hcg = self.hcg
         if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds
             log.info("semantic index created; rebuilding it from Neo4j: %s", hcg.resync())
@@ -57,6 +62,7 @@ class HcgStoreNode(Node):
         self.serve(msg.GET_CURRENT_STATE, lambda r: msg.Facts(facts=hcg.current_states(r.entity, r.scope)))
         self.serve(msg.GET_DOMAIN_MODEL, lambda r: hcg.domain_model(r.scope))
         self.serve(msg.GET_ENTITIES, lambda r: msg.Subgraph(*hcg.entities(r.scope)))
+        self.serve(msg.GET_CONCEPTS, lambda r: msg.Subgraph(*hcg.concepts(r.scope)))
         self.serve(msg.QUERY, hcg.query)
         self.serve(msg.LIST_PLANS, lambda r: msg.Subgraph(nodes=hcg.plans()))
         self.serve(msg.GET_PLAN, lambda r: msg.Subgraph(*hcg.plan(r.plan)))
