@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import http.server
 import os
-import threading
 import signal
+import threading
+from pathlib import Path
 
 import neo4j
 import pytest
@@ -75,4 +76,19 @@ def test_cypher_can_read_no_file_and_fetch_no_url(private_neo4j, tmp_path):
                 assert caught.value.code == "Neo.ClientError.Statement.ExternalResourceFailed", url
     finally:
         server.shutdown()
+        _stop(comp)
+
+
+def test_failed_logins_of_another_process_do_not_lock_the_store_out(private_neo4j):
+    config = private_neo4j
+    comp = start_neo4j(config, Path(config.home) / "neo4j.log")
+    try:
+        for _ in range(10):  # Neo4j's default locks the user for 5 s after 3 failures
+            with pytest.raises(neo4j.exceptions.AuthError):
+                with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=("neo4j", "guess")) as bad:
+                    bad.verify_connectivity()
+        with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+            driver.verify_connectivity()
+            assert driver.execute_query("RETURN 1 AS one")[0][0]["one"] == 1
+    finally:
         _stop(comp)

@@ -22,6 +22,7 @@ import org.neo4j.configuration.helpers.SocketAddress;
 import org.neo4j.dbms.api.DatabaseManagementService;
 import org.neo4j.dbms.api.DatabaseManagementServiceBuilder;
 import org.neo4j.graphdb.GraphDatabaseService;
+import org.neo4j.graphdb.TransactionTerminatedException;
 
 /**
  * Runs the Neo4j Community engine embedded with the Bolt connector.
@@ -77,6 +78,9 @@ public final class Launcher {
                 .setConfig(BoltConnector.advertised_address, new SocketAddress(host, port))
                 .setConfig(HttpConnector.enabled, false)
                 .setConfig(GraphDatabaseSettings.auth_enabled, auth)
+                // no lock-out after failed logins: another local process failing on purpose would lock
+                // the store out; the generated password is 192 random bits, so guessing is hopeless anyway
+                .setConfig(GraphDatabaseSettings.auth_max_failed_attempts, 0)
                 .setConfig(GraphDatabaseSettings.pagecache_memory, parseBytes(opts.get("pagecache")))
                 .setConfig(GraphDatabaseSettings.allow_file_urls, false)
                 .setConfig(GraphDatabaseSettings.load_csv_file_url_root, emptyImportRoot(dataDir))
@@ -127,13 +131,36 @@ public final class Launcher {
         byte[] raw = new byte[24];
         new SecureRandom().nextBytes(raw);
         String password = Base64.getUrlEncoder().withoutPadding().encodeToString(raw);
-        dbms.database(GraphDatabaseSettings.SYSTEM_DATABASE_NAME).executeTransactionally(
-                "ALTER USER neo4j SET PASSWORD $password CHANGE NOT REQUIRED",
-                Map.of("password", password));
+        GraphDatabaseService system = dbms.database(GraphDatabaseSettings.SYSTEM_DATABASE_NAME);
+        for (int attempt = 1; ; attempt++) {
+            // on a busy machine the system database can still be settling just after start
+            try {
+                while (!system.isAvailable(1000)) {
+                    System.out.println("waiting for the system database");
+                }
+                system.executeTransactionally("ALTER USER neo4j SET PASSWORD $password CHANGE NOT REQUIRED",
+                        Map.of("password", password));
+                break;
+            } catch (TransactionTerminatedException e) {
+                if (attempt == 10) {
+                    throw e;
+                }
+                System.out.println("setting the password failed (" + e.getMessage() + "); trying again");
+                sleep(1000);
+            }
+        }
         Path tmp = dir.resolve("password.tmp");
         Files.writeString(tmp, password, StandardCharsets.UTF_8);
         Files.setPosixFilePermissions(tmp, PosixFilePermissions.fromString("rw-------"));
         Files.move(tmp, file, StandardCopyOption.ATOMIC_MOVE);
+    }
+
+    private static void sleep(long millis) {
+        try {
+            Thread.sleep(millis);
+        } catch (InterruptedException e) {
+            Thread.currentThread().interrupt();
+        }
     }
 
     private static long parseBytes(String text) {
