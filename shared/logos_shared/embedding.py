@@ -14,6 +14,9 @@ from typing import Protocol
 import numpy as np
 
 from logos_shared.graph import NodeRecord
+
+MAX_EMBEDDED_CHARS = 2_000
+"""Characters of a text that are embedded; the rest is cut (the model reads sentences, not books)."""
 from logos_shared.records import words_of
 
 
@@ -45,7 +48,8 @@ class UniversalSentenceEncoder:
 
     def embed(self, texts: list[str]) -> np.ndarray:
         with self._lock, self._limits(1):
-            vectors = np.asarray(self._model.encode([t.lower() for t in texts]), dtype=np.float32)
+            vectors = np.asarray(self._model.encode([t[:MAX_EMBEDDED_CHARS].lower() for t in texts]),
+                                 dtype=np.float32)
         norms = np.linalg.norm(vectors, axis=1, keepdims=True)
         return vectors / np.maximum(norms, 1e-12)
 
@@ -96,4 +100,4 @@ def node_text(node: NodeRecord) -> str | None:
         parts.append("also called " + ", ".join(words.synonyms))
     if words.description:
         parts.append(words.description)
-    return ". ".join(parts)
+    return ". ".join(parts)[:MAX_EMBEDDED_CHARS]

@@ -23,6 +23,7 @@ every Entity, Parameter and Concept in it. Only the touched nodes are checked; t
 
 from __future__ import annotations
 
+import sys
 from typing import Annotated, Union
 
 import msgspec
@@ -34,9 +35,25 @@ Uuid = Annotated[str, msgspec.Meta(pattern=UUID_PATTERN, description="canonical 
 Label = Annotated[str, msgspec.Meta(pattern=r"^[A-Z][A-Za-z0-9]*$")]
 RelType = Annotated[str, msgspec.Meta(pattern=r"^[A-Z][A-Z0-9_]*$")]
 
-Scalar = Union[str, int, float, bool]
-PropertyValue = Union[str, int, float, bool, list[Scalar]]
-Properties = dict[str, PropertyValue]
+MAX_PROPERTY_TEXT = 50_000
+"""Characters in one string property (a description, a name)."""
+MAX_PROPERTY_LIST = 1_000
+MAX_PROPERTIES = 100
+"""Properties of one node or relationship."""
+MAX_CHANGE_NODES = 20_000
+"""Nodes one change may upsert or delete (a whole domain is a few hundred)."""
+MAX_CHANGE_RELS = 50_000
+MAX_NEIGHBOURHOOD_NODES = 50_000
+"""Nodes of the context a change is validated in: past this the validator refuses before SHACL runs."""
+MAX_NEIGHBOURHOOD_RELS = 200_000
+
+Text = Annotated[str, msgspec.Meta(max_length=MAX_PROPERTY_TEXT)]
+Finite = Annotated[float, msgspec.Meta(ge=-sys.float_info.max, le=sys.float_info.max,
+                                       description="a finite number (no NaN, no infinity)")]
+Scalar = Union[Text, int, Finite, bool]
+PropertyValue = Union[Text, int, Finite, bool, Annotated[list[Scalar], msgspec.Meta(max_length=MAX_PROPERTY_LIST)]]
+PropertyName = Annotated[str, msgspec.Meta(min_length=1, max_length=100)]
+Properties = Annotated[dict[PropertyName, PropertyValue], msgspec.Meta(max_length=MAX_PROPERTIES)]
 
 
 class NodeRecord(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -46,7 +63,7 @@ class NodeRecord(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """
 
     uuid: Uuid
-    labels: tuple[Label, ...]
+    labels: Annotated[tuple[Label, ...], msgspec.Meta(max_length=20)]
     properties: Properties = {}
 
 
@@ -67,10 +84,10 @@ class RelRecord(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 class GraphChange(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """A proposed write to the HCG, committed atomically or not at all."""
 
-    upsert_nodes: tuple[NodeRecord, ...] = ()
-    upsert_rels: tuple[RelRecord, ...] = ()
-    delete_nodes: tuple[Uuid, ...] = ()
-    delete_rels: tuple[RelRecord, ...] = ()
+    upsert_nodes: Annotated[tuple[NodeRecord, ...], msgspec.Meta(max_length=MAX_CHANGE_NODES)] = ()
+    upsert_rels: Annotated[tuple[RelRecord, ...], msgspec.Meta(max_length=MAX_CHANGE_RELS)] = ()
+    delete_nodes: Annotated[tuple[Uuid, ...], msgspec.Meta(max_length=MAX_CHANGE_NODES)] = ()
+    delete_rels: Annotated[tuple[RelRecord, ...], msgspec.Meta(max_length=MAX_CHANGE_RELS)] = ()
 
     @property
     def is_empty(self) -> bool:
@@ -89,8 +106,8 @@ class GraphChange(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
 class Neighbourhood(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """A snapshot of committed nodes and relationships around a change (see the module docstring)."""
 
-    nodes: tuple[NodeRecord, ...] = ()
-    rels: tuple[RelRecord, ...] = ()
+    nodes: Annotated[tuple[NodeRecord, ...], msgspec.Meta(max_length=MAX_NEIGHBOURHOOD_NODES)] = ()
+    rels: Annotated[tuple[RelRecord, ...], msgspec.Meta(max_length=MAX_NEIGHBOURHOOD_RELS)] = ()
 
 
 class Violation(msgspec.Struct, frozen=True, forbid_unknown_fields=True):

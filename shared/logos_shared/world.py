@@ -13,13 +13,21 @@ import msgspec
 
 from logos_shared.facts import Fact
 
-Positive = Annotated[float, msgspec.Meta(gt=0)]
-NonNegative = Annotated[float, msgspec.Meta(ge=0)]
+MAX_EXTENT = 100.0
+"""Metres: no coordinate, size or distance of a scene is larger (a scene is a workcell)."""
+MAX_MAGNITUDE = 1e4
+"""Largest mass, force, speed or ratio a scene may give."""
+
+Positive = Annotated[float, msgspec.Meta(gt=0, le=MAX_MAGNITUDE)]
+NonNegative = Annotated[float, msgspec.Meta(ge=0, le=MAX_MAGNITUDE)]
 Unit = Annotated[float, msgspec.Meta(ge=0, le=1)]
-Name = Annotated[str, msgspec.Meta(min_length=1, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
-Size3 = tuple[Positive, Positive, Positive]
+Name = Annotated[str, msgspec.Meta(min_length=1, max_length=100, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$")]
+Coordinate = Annotated[float, msgspec.Meta(ge=-MAX_EXTENT, le=MAX_EXTENT)]
+Vec3 = tuple[Coordinate, Coordinate, Coordinate]
+QuatPart = Annotated[float, msgspec.Meta(ge=-1, le=1)]
+Quat = tuple[QuatPart, QuatPart, QuatPart, QuatPart]
+Length = Annotated[float, msgspec.Meta(gt=0, le=MAX_EXTENT)]
+Size3 = tuple[Length, Length, Length]
 Rgba = tuple[Unit, Unit, Unit, Unit]
 Friction = tuple[NonNegative, NonNegative, NonNegative]
 
@@ -135,16 +143,16 @@ class CameraSpec(SceneStruct):
     position: Vec3 = (0.0, -1.1, 1.2)
     look_at: Vec3 = (0.0, 0.0, 0.4)
     fovy: Positive = 45.0
-    width: Annotated[int, msgspec.Meta(gt=0)] = 320
-    height: Annotated[int, msgspec.Meta(gt=0)] = 240
+    width: Annotated[int, msgspec.Meta(gt=0, le=4096)] = 320
+    height: Annotated[int, msgspec.Meta(gt=0, le=4096)] = 240
 
 
 class PhysicsSpec(SceneStruct):
     """Simulator options; the defaults are the ones friction grasps were tuned with."""
 
-    timestep: Positive = 0.002
+    timestep: Annotated[float, msgspec.Meta(gt=0, le=0.05)] = 0.002
     #: physics steps between two controller updates.
-    control_every: Annotated[int, msgspec.Meta(ge=1)] = 10
+    control_every: Annotated[int, msgspec.Meta(ge=1, le=1000)] = 10
     impratio: Positive = 10.0
     gravity: Vec3 = (0.0, 0.0, -9.81)
 
@@ -153,9 +161,9 @@ class SceneSpec(SceneStruct):
     """Everything needed to build the simulated world."""
 
     table: TableSpec = TableSpec()
-    blocks: tuple[BlockSpec, ...] = ()
-    bins: tuple[BinSpec, ...] = ()
-    obstacles: tuple[ObstacleSpec, ...] = ()
+    blocks: Annotated[tuple[BlockSpec, ...], msgspec.Meta(max_length=64)] = ()
+    bins: Annotated[tuple[BinSpec, ...], msgspec.Meta(max_length=16)] = ()
+    obstacles: Annotated[tuple[ObstacleSpec, ...], msgspec.Meta(max_length=64)] = ()
     gripper: GripperSpec = GripperSpec()
     physics: PhysicsSpec = PhysicsSpec()
     camera: CameraSpec | None = None

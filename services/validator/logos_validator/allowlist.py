@@ -3,10 +3,11 @@ core ontology declares (``logos:neo4jLabel``, ``logos:neo4jType``, ``logos:neo4j
 
 from __future__ import annotations
 
-from logos_shared.graph import GraphChange, RelRecord, Violation
+from logos_shared.graph import GraphChange, Neighbourhood, RelRecord, Violation
 from logos_shared.ontology import Ontology
 
 ALLOW_LIST = "AllowList"
+KIND_CHANGE = "KindChange"
 
 
 def _rel_violations(rel: RelRecord, onto: Ontology, check_properties: bool) -> list[Violation]:
@@ -65,4 +66,23 @@ def check_allow_list(change: GraphChange, onto: Ontology) -> list[Violation]:
         out.extend(_rel_violations(rel, onto, check_properties=True))
     for rel in change.delete_rels:
         out.extend(_rel_violations(rel, onto, check_properties=False))
+    return out
+
+
+def check_kinds_kept(change: GraphChange, neighbourhood: Neighbourhood, onto: Ontology) -> list[Violation]:
+    """Violations for every upserted node whose ontology kind (its labels with their superclasses)
+    differs from the committed node's: an Entity does not become a Concept by relabelling."""
+    committed = {n.uuid: n for n in neighbourhood.nodes}
+    out: list[Violation] = []
+    for node in change.upsert_nodes:
+        before = committed.get(node.uuid)
+        if before is None:
+            continue
+        old, new = onto.label_closure(before.labels), onto.label_closure(node.labels)
+        if set(old) != set(new):
+            out.append(Violation(
+                focus_node=node.uuid, path=None, shape=KIND_CHANGE, value=", ".join(node.labels),
+                message=f"a {'/'.join(before.labels)} node cannot become {'/'.join(node.labels)}: "
+                        "delete it and create a new node",
+            ))
     return out

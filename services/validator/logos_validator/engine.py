@@ -34,7 +34,7 @@ from logos_shared.ontology import (
     records_to_rdf,
     rel_statement_iri,
 )
-from logos_validator.allowlist import check_allow_list
+from logos_validator.allowlist import check_allow_list, check_kinds_kept
 
 SH = Namespace("http://www.w3.org/ns/shacl#")
 
@@ -152,7 +152,7 @@ class ShapeValidator:
         at once. Then the shapes, on the nodes the change touches (or on ``focus``, uuids, if given) and
         on every referenced node that is missing (a dangling reference).
         """
-        allow = check_allow_list(change, self.ontology)
+        allow = check_allow_list(change, self.ontology) + check_kinds_kept(change, neighbourhood, self.ontology)
         if allow:
             return ValidationReport(conforms=False, violations=tuple(allow))
         nodes, rels = apply_change(change, neighbourhood)

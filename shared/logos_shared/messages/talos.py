@@ -21,6 +21,9 @@ SERVICE = "talos"
 
 Seconds = Annotated[float, msgspec.Meta(gt=0, le=60)]
 Newtons = Annotated[float, msgspec.Meta(gt=0, le=50)]
+Metres = Annotated[float, msgspec.Meta(ge=-2, le=2)]
+"""A displacement on the table: finite and within reach of any scene."""
+Force = Annotated[float, msgspec.Meta(ge=-50, le=50)]
 
 
 # acting ----------------------------------------------------------------------------------------
@@ -86,8 +89,8 @@ class Push(Message, tag="push"):
     """
 
     body: str
-    displacement: tuple[float, float] | None = None
-    force: tuple[float, float, float] | None = None
+    displacement: tuple[Metres, Metres] | None = None
+    force: tuple[Force, Force, Force] | None = None
     duration_s: Seconds = 0.3
     max_force: Newtons = 3.0
     settle_s: Seconds = 1.0
