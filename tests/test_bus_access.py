@@ -23,7 +23,7 @@ from logos_shared.messages import sophia, talos
 from logos_shared.messages.base import health_endpoint
 from logos_shared.world import Step
 
-from conftest import HARNESS, TESTS, ServiceProcess, _wait_present, free_port
+from conftest import HARNESS, TESTS, ServiceProcess, _wait_present, free_port, stop_process
 
 ROGUE = TESTS / "support" / "rogue.py"
 FORGED = "forged by a rogue process"
@@ -35,8 +35,13 @@ def network(config, monkeypatch):
     monkeypatch.setenv("LOGOS_ZENOH_ENDPOINT", f"tcp/127.0.0.1:{free_port()}")
     private = load_config()
     comp = start_router(private, private.home_path / "logs" / "router-access.log")
+    private_router[private.bus.router_endpoint] = comp
     yield private
     stop_pid(comp.pid, comp.marker)
+
+
+private_router: dict = {}
+"""The router process of each private network, by endpoint."""
 
 
 class Rogue:
@@ -50,12 +55,7 @@ class Rogue:
         assert line.strip() == "ready", line + self.proc.stdout.read()
 
     def stop(self) -> None:
-        self.proc.terminate()
-        try:
-            self.proc.wait(20)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
+        stop_process(self.proc)
 
 
 def _answered(bus: Bus, endpoint, request) -> object:
@@ -161,3 +161,21 @@ def test_only_sophia_moves_the_robot_and_only_the_operator_pushes(private_talos)
             outcomes[role, "push"] = _answered(bus, talos.PUSH, push)
     reached = {key for key, outcome in outcomes.items() if not isinstance(outcome, Unavailable)}
     assert reached == {("sophia", "execute"), ("sophia", "simulate"), ("operator", "push")}, outcomes
+
+
+def test_a_dead_router_is_named_not_the_service(network):
+    import signal
+
+    from logos_shared.errors import NoRouter, NoSuchService
+
+    with Bus(network.bus) as bus:
+        with pytest.raises(NoSuchService):
+            bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id="nobody-serves-this"))
+        comp = private_router[network.bus.router_endpoint]
+        os.kill(comp.pid, signal.SIGKILL)
+        deadline = time.monotonic() + 30
+        while list(bus.session.info.routers_zid()):
+            assert time.monotonic() < deadline, "the session never noticed the router had gone"
+            time.sleep(0.05)
+        with pytest.raises(NoRouter, match="router"):
+            bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id="nobody-serves-this"))

@@ -264,3 +264,65 @@ def test_logos_scene_load(running):
     broken.write_text('[[blocks]]\nname = "x"\npose = { position = [0, 0] }\n')
     bad = logos(running, "scene", "load", str(broken))
     assert bad.returncode == 2 and "blocks" in bad.stderr
+
+
+def test_sophia_killed_mid_goal_leaves_nothing_running(running, stack_config):
+    """kill -9 of sophia while a step runs: at its restart the plan and step are marked interrupted."""
+    import signal
+    import time
+
+    from logos_apollo.client import GoalFollower
+    from logos_apollo.supervisor import is_running
+
+    with Bus(stack_config.bus) as bus, GoalFollower(bus) as follower:
+        follower.achieve(Goal(facts=(Fact("in", ("red_block", "target_bin")),)), step_delay_s=30.0)
+        plan_id = next(e.plan_id for e in follower.events(300) if e.stage == "executing" and e.step == 1)
+        deadline = time.monotonic() + 60
+        while not any(n.properties.get("status") == "running" for n in
+                      bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes if "PlanStep" in n.labels):
+            assert time.monotonic() < deadline, "no step was marked running"
+            time.sleep(0.05)
+    sup = Supervisor(stack_config)
+    victim = next(c for c in sup.running_components() if c.name == "sophia")
+    os.kill(victim.pid, signal.SIGKILL)
+    deadline = time.monotonic() + 30
+    while is_running(victim.pid, victim.marker):
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    with Bus(stack_config.bus) as bus:
+        left = bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes
+        assert "running" in {n.properties.get("status") for n in left}  # what a crash leaves
+        steps_left_running = {n.uuid for n in left if "PlanStep" in n.labels and n.properties.get("status") == "running"}
+        sup.restart_service(service("sophia"), bus)
+        deadline = time.monotonic() + 120
+        while True:
+            nodes = bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes
+            statuses = {n.uuid: n.properties.get("status") for n in nodes if {"Plan", "PlanStep"} & set(n.labels)}
+            if "running" not in statuses.values():
+                break
+            assert time.monotonic() < deadline, statuses
+            time.sleep(0.2)
+    plan = next(n for n in nodes if "Plan" in n.labels)
+    assert plan.properties["status"] == "interrupted" and "interrupted: found still running" in plan.properties["description"]
+    assert all(statuses[u] == "interrupted" for u in steps_left_running), statuses
+
+
+def test_concurrent_goals_queue_in_order_and_never_interleave(running, stack_config):
+    events: list = []
+    goals = [Goal(facts=(Fact("in", (block, "target_bin")),)) for block in ("red_block", "blue_block", "green_block")]
+    with Bus(stack_config.bus) as bus, bus.subscribe(sophia.PROGRESS, events.append):
+        import time
+
+        time.sleep(0.2)  # let the subscription reach the router
+        accepted = [bus.call(sophia.ACHIEVE, sophia.Achieve(goal=g, execute=False)) for g in goals]
+        ids = [a.goal_id for a in accepted]
+        deadline = time.monotonic() + 600
+        while sum(1 for e in events if e.stage == "recorded" and e.goal_id in ids) < len(ids):
+            assert time.monotonic() < deadline, [(e.goal_id[:8], e.stage) for e in events]
+            time.sleep(0.2)
+    assert [a.queue_position for a in accepted] == [0, 1, 2]
+    queued = [(e.goal_id, e.queue_position) for e in events if e.stage == "queued"]
+    assert (ids[1], 1) in queued and (ids[2], 2) in queued and (ids[2], 1) in queued
+    work = [e.goal_id for e in events if e.goal_id in ids and e.stage != "queued"]
+    blocks = [g for i, g in enumerate(work) if i == 0 or work[i - 1] != g]
+    assert blocks == ids, "goals interleaved"

@@ -292,6 +292,29 @@ def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, bu
     assert bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one")).rows == (("1",),)
 
 
+def test_oversized_and_non_finite_values_are_refused_and_nothing_is_written(config, bus, loaded):
+    """A 5.4 MB description once took hcg-store to 19 GB; a NaN position was stored as it came."""
+    before = node_count(config)
+    node = NodeRecord(uid(), ("Concept",), {"name": "Huge", "description": "x" * 5_400_000})
+    with pytest.raises(BadRequest, match="length <= 50000") as caught:
+        bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(node,))), timeout=60)
+    assert "upsert_nodes[0].properties" in caught.value.detail.get("path", str(caught.value))
+    nan = NodeRecord(uid(), ("Concept",), {"name": "NotANumber", "size_x": float("nan")})
+    with pytest.raises(BadRequest, match="float"):
+        bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(nan,))), timeout=60)
+    assert node_count(config) == before
+    assert bus.call(hcg.LIST_PLANS, hcg.ListPlans()) is not None  # the store is still serving
+
+
+def test_an_entity_cannot_be_relabelled_a_concept(config, bus, loaded):
+    block = next(n for n in loaded.upsert_nodes if n.properties.get("name") == "red_block" and "Entity" in n.labels)
+    relabelled = NodeRecord(block.uuid, ("Concept",), dict(block.properties))
+    reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(relabelled,))), timeout=60)
+    assert isinstance(reply, hcg.Rejected)
+    assert any(v.shape == "KindChange" and v.focus_node == block.uuid for v in reply.violations)
+    assert "Entity" in bus.call(hcg.GET_NODE, hcg.GetNode(uuid=block.uuid)).node.labels
+
+
 def test_concurrent_commits_do_not_corrupt_each_other(config, bus, loaded):
     concepts = [NodeRecord(uid(), ("Concept",), {"name": f"Concurrent{i}"}) for i in range(8)]
     replies: list = []
@@ -327,6 +350,27 @@ def test_restart_loses_nothing_and_a_second_store_is_refused(config, bus, loaded
     assert graph_dump(config) == before
     hits = bus.call(hcg.SEARCH, hcg.Search(text="kettle", limit=1)).hits
     assert hits[0].uuid == kept.uuid
+
+
+def test_a_commit_cut_between_neo4j_and_milvus_is_repaired_at_start(config, bus, loaded, hcg_services):
+    from conftest import ServiceProcess, _wait_present
+
+    kettle = NodeRecord(uid(), ("Concept",), {"name": "Kettle", "description": "a kettle for boiling water"})
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=(kettle,))), timeout=30),
+                      hcg.Committed)
+    hcg_services["hcg-store"].stop()
+    # what a commit killed after its Neo4j transaction leaves: the new text in Neo4j, the old embedding
+    # in Milvus, and the commit's journal entry naming the node
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        driver.execute_query("MATCH (n {uuid: $u}) SET n.name = 'Samovar', n.description = 'a russian samovar'",
+                             u=kettle.uuid)
+    journal = config.home_path / "hcg-store" / "reindex-pending"
+    (journal / "cut-short").write_text(kettle.uuid)
+    hcg_services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], hcg_services["hcg-store"].log)
+    _wait_present(config, "hcg-store", hcg_services["hcg-store"])
+    hits = bus.call(hcg.SEARCH, hcg.Search(text="samovar", limit=1, labels=("Concept",))).hits
+    assert hits[0].uuid == kettle.uuid and hits[0].name == "Samovar"
+    assert not list(journal.iterdir())
 
 
 def test_neo4j_down_is_a_typed_error(config, bus, loaded, neo4j_server):

@@ -52,7 +52,7 @@ def test_up_status_down(user_env):
         assert status[service]["version"]
 
     again = logos(user_env, "up")
-    assert again.returncode != 0 and "already running" in again.stderr
+    assert again.returncode == 0 and "already running" in again.stdout
 
     down = logos(user_env, "down")
     assert down.returncode == 0
@@ -79,6 +79,19 @@ def test_a_crashed_service_is_reported_with_the_end_of_its_log(user_env):
     shown = logos({**user_env, "COLUMNS": "400"}, "status")
     assert shown.returncode == 1 and "crashed" in shown.stdout
     assert last_lines[-1].strip() in shown.stdout, shown.stdout
+
+
+def test_up_restarts_what_crashed(user_env):
+    assert logos(user_env, "up").returncode == 0
+    before = components(user_env)
+    os.kill(before["validator"]["pid"], signal.SIGKILL)
+    wait_until(lambda: components(user_env)["validator"]["state"] == "crashed", 30, "the killed validator")
+    again = logos(user_env, "up")
+    assert again.returncode == 0, again.stdout + again.stderr
+    after = components(user_env)
+    assert after["validator"]["state"] == "running" and after["validator"]["pid"] != before["validator"]["pid"]
+    assert after["hcg-store"]["pid"] == before["hcg-store"]["pid"]  # what still ran was left alone
+    assert "started validator" in again.stdout and "started hcg-store" not in again.stdout
 
 
 def test_every_component_logs_into_the_run_folder(user_env):

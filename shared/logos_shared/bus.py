@@ -26,6 +26,7 @@ from logos_shared.errors import (
     InternalError,
     LogosError,
     NoReply,
+    NoRouter,
     NoSuchService,
     Timeout,
     Unavailable,
@@ -280,6 +281,7 @@ class Bus:
             if isinstance(result, Error):
                 raise_error(result)
             return result
+        self.check_router()
         if time.monotonic() - started >= timeout:
             raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
                           service=endpoint.service, timeout_s=timeout)
@@ -322,8 +324,14 @@ class Bus:
                 found.append(keys.parse_alive_key(str(reply.ok.key_expr)))
         return sorted(found)
 
-    def alive(self, service: str) -> bool:
-        return bool(self.present(service))
+    def alive(self, service: str, *, timeout: float = 1.0) -> bool:
+        return bool(self.present(service, timeout=timeout))
+
+    def check_router(self) -> None:
+        """Raise `NoRouter` if this client or peer has lost its router (so nothing is blamed on a service)."""
+        if self.mode != "router" and not list(self.session.info.routers_zid()):
+            raise NoRouter(f"the Zenoh router at {self.config.router_endpoint} is unreachable (is LOGOS running? "
+                           f"'logos up' restarts what stopped)", endpoint=self.config.router_endpoint)
 
     def wait_for(self, service: str, timeout: float) -> bool:
         """Wait until `service` is present; False if it did not appear in time."""

@@ -53,6 +53,10 @@ class NoSuchService(Unavailable):
     """Nobody serves the key: the service is not running."""
 
 
+class NoRouter(Unavailable):
+    """The Zenoh router is unreachable: nothing on the bus can be reached."""
+
+
 class NoReply(Unavailable):
     """The service is present but no reply came (it crashed or dropped the query)."""
 

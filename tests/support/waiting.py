@@ -36,12 +36,14 @@ def wait_subscribed(bus_config, topic, deadline: float = 30.0) -> None:
     """Wait until the router knows a subscriber of `topic`, so that another process's events reach it.
 
     A publisher in a second session matches only once the subscription has propagated through the
-    router, which is what a publisher in a service process needs too.
+    router, which is what a publisher in a service process needs too. The probe comes as the role that
+    publishes `topic` (the router tells only a publisher of a topic about its subscribers).
     """
-    from logos_shared import keys
+    from logos_shared import access, keys
     from logos_shared.bus import Bus
 
-    with Bus(bus_config) as probe:
+    role = next(r.name for r in access.load_roles(bus_config.roles_file) if topic.name in r.publishes)
+    with Bus(bus_config, role=role) as probe:
         publisher = probe.session.declare_publisher(keys.event_key(topic.name))
         try:
             wait_until(lambda: publisher.matching_status.matching, deadline, f"a subscriber of {topic.name}")

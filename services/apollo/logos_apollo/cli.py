@@ -26,11 +26,15 @@ _STATE_STYLE = {
 def cmd_up(args, out: Output) -> int:
     sup = Supervisor(load_config())
 
+    started = []
+
     def progress(comp: Component) -> None:
+        started.append(comp.name)
         out.say(f"[green]started[/] {comp.name:<10} pid {comp.pid}  log {comp.log}")
 
     state = sup.up(progress)
-    out.say(f"LOGOS is up; logs in {state.run_dir}")
+    out.say(f"LOGOS is up; logs in {state.run_dir}" if started else
+            f"LOGOS is already running, nothing had stopped; logs in {state.run_dir}")
     out.data(state)
     return EXIT_OK
 

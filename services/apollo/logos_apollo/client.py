@@ -8,11 +8,13 @@ from collections.abc import Callable
 
 from logos_shared.bus import Bus
 from logos_shared.domain import Goal
-from logos_shared.errors import LogosError, Timeout
+from logos_shared.errors import NoSuchService, Timeout
 from logos_shared.facts import Fact
 from logos_shared.messages import sophia
 
 FINAL_STAGES = ("recorded",)
+WATCH_S = 0.5
+"""While waiting for progress, how often the router and sophia are checked."""
 
 
 def parse_goal(text: str) -> Goal:
@@ -59,11 +61,15 @@ class GoalFollower:
         deadline = time.monotonic() + timeout_s
         while True:
             try:
-                event = self._events.get(timeout=max(0.0, deadline - time.monotonic()))
+                event = self._events.get(timeout=max(0.0, min(WATCH_S, deadline - time.monotonic())))
             except queue.Empty:
-                if not self.bus.alive("sophia"):
-                    raise LogosError("sophia stopped while achieving the goal") from None
-                raise Timeout(f"no progress on goal {self.goal_id} for {timeout_s:g} s") from None
+                # every WATCH_S: the router first (without it every service looks gone), then sophia
+                self.bus.check_router()
+                if not self.bus.alive("sophia", timeout=WATCH_S):
+                    raise NoSuchService("sophia stopped while achieving the goal", service="sophia") from None
+                if time.monotonic() >= deadline:
+                    raise Timeout(f"no progress on goal {self.goal_id} for {timeout_s:g} s") from None
+                continue
             if event.goal_id != self.goal_id:
                 continue
             deadline = time.monotonic() + timeout_s

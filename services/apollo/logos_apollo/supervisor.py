@@ -25,7 +25,7 @@ from logos_shared.errors import LogosError
 from logos_shared.messages.base import HealthReply, health_endpoint
 from logos_shared.topology import ROUTER_MODULE, ServiceSpec, installed_services
 
-NEO4J_START_TIMEOUT_S = 120.0
+NEO4J_START_TIMEOUT_S = 300.0
 ROUTER_START_TIMEOUT_S = 15.0
 SERVICE_START_TIMEOUT_S = 120.0
 STOP_TIMEOUT_S = 30.0
@@ -225,11 +225,11 @@ class Supervisor:
         return [c for c in state.components if is_running(c.pid, c.marker)] if state else []
 
     def up(self, progress=lambda component: None) -> RunState:
-        """Start what is not running yet; on a failure stop what this call started and raise."""
-        if any(not c.stopped for c in self.running_components()):
-            raise StartupError(
-                f"LOGOS is already running (run folder {self.current.resolve()}); use 'logos status' or 'logos down'"
-            )
+        """Start what is not running yet: everything, or, after a crash, what crashed (a restarted
+        router brings every service back with it). On a failure stop what this call started and raise."""
+        state = self.load_state()
+        if state is not None and any(not c.stopped for c in self.running_components()):
+            return self._restart_crashed(state, progress)
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S")
         run_dir = self.runs / stamp
         run_dir.mkdir(parents=True, exist_ok=True)
@@ -248,6 +248,36 @@ class Supervisor:
             self.down()
             raise
         return state
+
+    def _restart_crashed(self, state: RunState, progress) -> RunState:
+        crashed = [c for c in state.components if not c.stopped and not is_running(c.pid, c.marker)]
+        if not crashed:
+            return state
+        run_dir = Path(state.run_dir)
+        names = {c.name for c in crashed}
+        if "router" in names:  # the services' sessions and tokens went with it
+            for comp in state.components:
+                if comp.kind == "service" and comp.name not in names:
+                    stop_pid(comp.pid, comp.marker)
+                    names.add(comp.name)
+        order = [c.name for c in state.components]
+        started = {"neo4j": lambda: start_neo4j(self.config, run_dir / "neo4j.log"),
+                   "router": lambda: start_router(self.config, run_dir / "router.log")}
+        for name in order:
+            if name not in names or name not in started:
+                continue
+            self._replace(state, started[name](), progress)
+        services = [s for s in installed_services() if s.name in names]
+        if services:
+            with Bus(self.config.bus) as bus:
+                for spec in services:
+                    self._replace(state, start_service(self.config, spec, run_dir / f"{spec.name}.log", bus), progress)
+        return state
+
+    def _replace(self, state: RunState, component: Component, progress) -> None:
+        state.components = [component if c.name == component.name else c for c in state.components]
+        self._save(state)
+        progress(component)
 
     def _add(self, state: RunState, component: Component, progress) -> None:
         state.components.append(component)

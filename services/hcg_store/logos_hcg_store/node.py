@@ -9,7 +9,7 @@ import neo4j
 from pymilvus import MilvusException
 
 from logos_hcg_store.semantic import SemanticIndex
-from logos_hcg_store.service import HcgService
+from logos_hcg_store.service import HcgService, ReindexJournal
 from logos_hcg_store.store import GraphStore
 from logos_shared.embedding import UniversalSentenceEncoder
 from logos_shared.errors import Unavailable
@@ -18,6 +18,8 @@ from logos_shared.messages import hcg_store as msg
 from logos_shared.messages import validator as vmsg
 from logos_shared.node import Node, run_node
 from logos_shared.ontology import load_ontology
+
+log = logging.getLogger("logos.hcg_store")
 
 
 VALIDATION_TIMEOUT_S = 30.0
@@ -44,7 +46,11 @@ class HcgStoreNode(Node):
         store = GraphStore(self.driver, self.config.neo4j.database, load_ontology())
         store.ensure_schema()
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder())
-        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev),
+                              ReindexJournal(self.config.home_path / "hcg-store" / "reindex-pending"))
+        recovered = self.hcg.recover()
+        log.info("Milvus agrees with Neo4j: %d nodes, %d embedded, %d removed at start",
+                 recovered.total, recovered.embedded, recovered.removed)
         hcg = self.hcg
         self.serve(msg.GET_NODE, lambda r: msg.NodeReply(node=hcg.node(r.uuid)))
         self.serve(msg.GET_NEIGHBOURHOOD, lambda r: msg.Subgraph(*hcg.neighbourhood(r.uuid, r.depth)))

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import uuid as uuid_mod
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from pathlib import Path
 
 import msgspec
 
@@ -22,17 +24,53 @@ log = logging.getLogger("logos.hcg_store")
 Validate = Callable[[GraphChange, Neighbourhood], ValidationReport]
 
 
+class ReindexJournal:
+    """The uuids whose embeddings a commit is about to change, one file a commit, kept until Milvus has
+    them: a crash between the Neo4j transaction and the Milvus write leaves the file behind."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+
+    def begin(self, change_id: str, uuids: Iterable[str]) -> Path:
+        entry = self.folder / change_id
+        with open(entry, "w") as out:
+            out.write("\n".join(uuids))
+            out.flush()
+            os.fsync(out.fileno())
+        return entry
+
+    def pending(self) -> tuple[list[Path], set[str]]:
+        entries = sorted(self.folder.iterdir())
+        return entries, {u for e in entries for u in e.read_text().split() if u}
+
+
 class HcgService:
     """The Hybrid Causal Graph: Neo4j for structure, Milvus for meaning, kept in agreement."""
 
     def __init__(self, store: GraphStore, index: SemanticIndex, validate: Validate,
-                 publish: Callable[[msg.ChangeEvent], None]) -> None:
+                 publish: Callable[[msg.ChangeEvent], None], journal: ReindexJournal | None = None) -> None:
         self.store = store
         self.index = index
         self.validate = validate
         self.publish = publish
+        self.journal = journal
         self.revision = f"start-{uuid_mod.uuid4()}"
         self._commit_lock = threading.Lock()
+
+    def recover(self) -> msg.ResyncReply:
+        """At start: bring Milvus back in agreement with Neo4j after any crash, a commit cut between the
+        two stores included (the journal names what it changed)."""
+        if self.journal is not None:
+            entries, uuids = self.journal.pending()
+            if uuids:
+                live = [n for n in (self.store.node(u) for u in sorted(uuids)) if n is not None]
+                self.index.delete(uuids - {n.uuid for n in live})
+                self.index.upsert(live)
+                log.warning("re-indexed %d nodes of %d commits cut short", len(uuids), len(entries))
+            for entry in entries:
+                entry.unlink()
+        return self.resync()
 
     # the commit path -------------------------------------------------------------------------
     def commit(self, change: GraphChange, reason: str = "") -> msg.Committed | msg.Rejected:
@@ -42,10 +80,14 @@ class HcgService:
             report = self.validate(change, neighbourhood)
             if not report.conforms:
                 return msg.Rejected(violations=report.violations)
-            written, linked, removed, unlinked = self.store.apply(change)
             change_id = str(uuid_mod.uuid4())
+            entry = None
+            if self.journal is not None:
+                entry = self.journal.begin(change_id, [n.uuid for n in change.upsert_nodes] + list(change.delete_nodes))
+            written, linked, removed, unlinked = self.store.apply(change)
             self.revision = change_id
-        self._reindex(change)
+        if self._reindex(change) and entry is not None:
+            entry.unlink()
         labels = sorted({label for n in change.upsert_nodes for label in n.labels})
         self.publish(msg.ChangeEvent(
             change_id=change_id, upserted=tuple(n.uuid for n in change.upsert_nodes),
@@ -54,12 +96,14 @@ class HcgService:
         return msg.Committed(change_id=change_id, nodes_written=written, rels_written=linked,
                              nodes_deleted=removed, rels_deleted=unlinked)
 
-    def _reindex(self, change: GraphChange) -> None:
+    def _reindex(self, change: GraphChange) -> bool:
         try:
             self.index.delete(change.delete_nodes)
             self.index.upsert(change.upsert_nodes)
-        except Exception:  # Neo4j is the source of truth; resync repairs the index
-            log.exception("Milvus update failed after commit; run resync")
+            return True
+        except Exception:  # Neo4j is the source of truth; the journal entry stays for the next start
+            log.exception("Milvus update failed after commit; the next start re-indexes it")
+            return False
 
     def resync(self, batch: int = 5000) -> msg.ResyncReply:
         """Embed the nodes Milvus lacks and drop embeddings of nodes Neo4j no longer has.

@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 
 from logos_shared.domain import DomainModel
-from logos_shared.errors import BadRequest, InvalidChange, NotFound
+from logos_shared.errors import BadRequest, InvalidChange, LogosError, NotFound
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, ValidationReport
 from logos_shared.messages import hcg_store as hcg
@@ -20,6 +20,8 @@ from logos_shared import records
 from logos_shared.plans import Plan
 from logos_shared.records import PlanHeader
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
+from logos_sophia import recovery
+from logos_sophia.goals import GoalQueue
 from logos_sophia.loop import GoalRecord, GoalRunner
 from logos_sophia import pddl_import
 from logos_sophia.planning import (
@@ -110,6 +112,8 @@ class SophiaNode(Node):
         self.graph = BusGraph(self)
         self.goals: dict[str, GoalRecord] = {}
         self.plans: dict[str, Plan] = {}
+        self.queue: GoalQueue[tuple[GoalRecord, msg.Achieve]] = GoalQueue(
+            lambda item: self._run_goal(*item), self._report_position, before_each=self._reconcile)
         self.subscribe(hcg.CHANGES, self.graph.invalidate)
         self.serve(msg.PLAN, self.plan)
         self.serve(msg.PLAN_PDDL, self.plan_pddl)
@@ -117,6 +121,11 @@ class SophiaNode(Node):
         self.serve(msg.GET_GOAL, self.get_goal)
         self.serve(msg.EXPLAIN_STEP, self.explain_step)
         self.serve(msg.EXPLAIN_ORDER, self.explain_order)
+
+    def on_cleanup(self) -> None:
+        queue = getattr(self, "queue", None)
+        if queue is not None:
+            queue.close()
 
     # planning ----------------------------------------------------------------------------------
     def plan(self, req: msg.PlanGoal) -> msg.PlanReady | msg.NoPlan:
@@ -154,7 +163,8 @@ class SophiaNode(Node):
             parsed_problem = pddl.parse_problem(req.problem)
             model, goal = pddl.to_model(parsed_domain, parsed_problem)
             scope = pddl_import.scope_of(model, parsed_problem.name)
-            change, _ = pddl_import.import_change(model, goal, scope)
+            held = self.bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(scope=scope), timeout=60).facts
+            change, _ = pddl_import.import_change(model, goal, scope, held)
         except (PddlError, PlanningModelError) as exc:
             raise BadRequest(f"PDDL: {exc}", kind=type(exc).__name__) from exc
         reply = self.graph.submit(change, f"import {scope}")
@@ -174,9 +184,29 @@ class SophiaNode(Node):
     def achieve(self, req: msg.Achieve) -> msg.AchieveAccepted:
         record = GoalRecord(records.new_id(), req.goal)
         self.goals[record.goal_id] = record
-        threading.Thread(target=self._run_goal, args=(record, req), daemon=True,
-                         name=f"goal-{record.goal_id[:8]}").start()
-        return msg.AchieveAccepted(goal_id=record.goal_id)
+        ahead = self.queue.submit((record, req))
+        return msg.AchieveAccepted(goal_id=record.goal_id, queue_position=ahead)
+
+    def _report_position(self, item: tuple[GoalRecord, msg.Achieve], ahead: int) -> None:
+        self.bus.publish(msg.PROGRESS, msg.Progress(
+            goal_id=item[0].goal_id, stage="queued", queue_position=ahead,
+            message=f"waiting for the world: {ahead} goal{'s' if ahead > 1 else ''} ahead"))
+
+    def _reconcile(self) -> None:
+        """Between goals nothing of sophia's runs: a plan or step still marked running was left by a
+        crash (of sophia, the store, the world or the bus) and is marked interrupted."""
+        try:
+            running = [h.plan_id for h in records.plan_headers(self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes)
+                       if h.status == recovery.RUNNING]
+            reason = (f"found still running by sophia at {datetime.now(timezone.utc).isoformat(timespec='seconds')}: "
+                      "a process stopped while the plan ran")
+            for plan_id in running:
+                reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
+                stored = records.stored_plan(plan_id, reply.nodes, reply.rels)
+                self.graph.commit(recovery.interrupted_change(stored, reason), f"{plan_id} interrupted")
+                log.warning("plan %s was left running: marked interrupted", plan_id)
+        except LogosError as exc:
+            log.warning("could not reconcile plans left running: %s", exc)
 
     def _run_goal(self, record: GoalRecord, req: msg.Achieve) -> None:
         recording = self._recording_for(record.goal_id)

@@ -54,3 +54,35 @@ def test_scoped_states_do_not_collide_with_the_world():
     two, _ = pddl_import.import_change(model, goal, "pddl:blocks/b")
     states = lambda ch: {n.uuid for n in ch.upsert_nodes if isinstance(n, NodeRecord) and "State" in n.labels}
     assert states(one) and not states(one) & states(two)
+
+
+def test_a_changed_problem_replaces_the_scopes_facts():
+    """Importing a changed problem under the same name: the facts it no longer states stop being current."""
+    from logos_shared.records import current_facts
+
+    domain = """(define (domain d) (:requirements :strips) (:predicates (p ?x) (q ?x))
+      (:action go :parameters (?x) :precondition (p ?x) :effect (and (q ?x) (not (p ?x)))))"""
+    first, goal = pddl.loads(domain, "(define (problem p1) (:domain d) (:objects a b) (:init (p a) (q b)) (:goal (q a)))")
+    changed, _ = pddl.loads(domain, "(define (problem p1) (:domain d) (:objects a) (:init (p a)) (:goal (q a)))")
+    scope = pddl_import.scope_of(first, "p1")
+    old, _ = pddl_import.import_change(first, goal, scope)
+    new, _ = pddl_import.import_change(changed, goal, scope, held=first.facts)
+    graph = {n.uuid: n for n in old.upsert_nodes + new.upsert_nodes}
+    rels = {r.key: r for r in old.upsert_rels + new.upsert_rels}  # the later write of a relationship wins
+    assert sorted(map(str, current_facts(list(graph.values()), list(rels.values())))) == ["p(a)"]
+    from logos_shared.graph import Neighbourhood
+
+    report = ShapeValidator().validate(new, Neighbourhood(nodes=old.upsert_nodes, rels=old.upsert_rels))
+    assert report.conforms, report.violations[:3]
+
+
+def test_a_problem_past_the_import_limits_is_refused_naming_them():
+    from logos_shared.errors import BadRequest
+
+    domain = """(define (domain d) (:requirements :strips) (:predicates (p ?x) (q ?x))
+      (:action go :parameters (?x) :precondition (p ?x) :effect (q ?x)))"""
+    objects = " ".join(f"o{i}" for i in range(pddl_import.MAX_OBJECTS + 1))
+    model, goal = pddl.loads(domain, f"(define (problem big) (:domain d) (:objects {objects}) (:init (p o1)) (:goal (q o1)))")
+    with pytest.raises(BadRequest, match=f"at most {pddl_import.MAX_OBJECTS} can be imported") as caught:
+        pddl_import.import_change(model, goal, pddl_import.scope_of(model, "big"))
+    assert caught.value.detail["limit"] == "max_objects"

@@ -73,6 +73,8 @@ class Achieve(Message, tag="achieve"):
 
 class AchieveAccepted(Message, tag="achieve_accepted"):
     goal_id: str
+    queue_position: int = 0
+    """Goals ahead of this one for the world (0: it starts now); goals run one at a time, in order."""
 
 
 class GetGoal(Message, tag="get_goal"):
@@ -109,7 +111,8 @@ class ExplanationReply(Message, tag="explanation"):
 
 
 Stage = Literal[
-    "received", "state", "chain", "planned", "validated", "imagined", "rehearsed", "replanning", "executing",
+    "queued", "received", "state", "chain", "planned", "validated", "imagined", "rehearsed", "replanning",
+    "executing",
     "executed", "mismatch", "achieved", "failed", "recorded",
 ]
 """``imagined``: a rehearsal failed (``step`` and ``failure`` say where and how); ``rehearsed``: the
@@ -134,6 +137,8 @@ class Progress(Message, tag="progress"):
     """Wall time of this stage's own work (planning, the validated commit, the rehearsal, the step)."""
     commit_s: float = 0.0
     """Wall time of the HCG commits this stage made (executed steps: the new current states)."""
+    queue_position: int | None = None
+    """At stage ``queued``: how many goals are ahead of this one."""
 
 
 HEALTH = health_endpoint(SERVICE)

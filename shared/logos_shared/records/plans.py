@@ -36,8 +36,9 @@ INSTANCE_OF = "INSTANCE_OF"
 PERFORMED_BY = "PERFORMED_BY"
 PRECEDES = "PRECEDES"
 
-PlanStatus = Literal["planned", "validated", "rejected", "running", "done", "failed"]
-StepStatus = Literal["planned", "running", "done", "failed"]
+PlanStatus = Literal["planned", "validated", "rejected", "running", "done", "failed", "interrupted"]
+StepStatus = Literal["planned", "running", "done", "failed", "interrupted"]
+"""``interrupted``: a crash stopped it while it ran (sophia marks it so when it finds it)."""
 
 
 def new_id() -> str:
