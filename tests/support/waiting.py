@@ -42,6 +42,7 @@ def wait_subscribed(bus_config, topic, deadline: float = 30.0) -> None:
     from logos_shared import access, keys
     from logos_shared.bus import Bus
 
+    # the probe publishes, so it comes as the role allowed to publish the topic
     role = next(r.name for r in access.load_roles(bus_config.roles_file) if topic.name in r.publishes)
     with Bus(bus_config, role=role) as probe:
         publisher = probe.session.declare_publisher(keys.event_key(topic.name))

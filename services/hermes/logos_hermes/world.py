@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from logos_shared import records
 from logos_shared.domain import DomainModel
+from logos_shared.domains import Words, domain_words
 from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
 
@@ -53,7 +54,7 @@ class ConceptInfo:
 
 @dataclass(frozen=True)
 class TypeSense:
-    """One reading of a type word: the Concept it names and how (its name, its synonym, hermes's lexicon)."""
+    """One reading of a type word: the Concept it names and how (its name, its synonym, the domain's type words)."""
 
     concept: str
     how: str
@@ -67,6 +68,8 @@ class World:
     concepts: dict[str, ConceptInfo]
     model: DomainModel | None = None
     revision: str = ""
+    words: Words = field(default_factory=Words)
+    """The domain's words: type words, expressions, predicate phrasings, goal templates."""
     _children: dict[str, set[str]] = field(default_factory=dict, repr=False)
     _type_words: dict[str, list[TypeSense]] = field(default_factory=dict, repr=False)
     _name_words: dict[str, list[str]] = field(default_factory=dict, repr=False)
@@ -88,9 +91,9 @@ class World:
             add(c.name, TypeSense(c.name, "type", 1.0, f"{c.name.lower()} is the Concept {c.name}"))
             for syn in c.synonyms:
                 add(syn, TypeSense(c.name, "synonym", 0.95, f"{syn} is a synonym of {c.name}"))
-        for word, types in lexicon.TYPE_OF.items():
-            for t in types:
-                if t in self.concepts:
+        for t, type_words in self.words.types.items():
+            if t in self.concepts:
+                for word in type_words:
                     add(word, TypeSense(t, "synonym", 0.85, f"{word} means {t}"))
         self._type_words = dict(words)
         names: dict[str, list[str]] = defaultdict(list)
@@ -102,9 +105,9 @@ class World:
     # construction ------------------------------------------------------------------------------
     @classmethod
     def from_records(cls, nodes: Iterable[NodeRecord], rels: Iterable[RelRecord],
-                     model: DomainModel | None = None, revision: str = "") -> World:
+                     model: DomainModel | None = None, revision: str = "", words: Words | None = None) -> World:
         """Entities and Concepts from HCG records (IS_A gives types and the tree); the model adds
-        types the records lack and the schemas and facts."""
+        types the records lack and the schemas and facts; ``words`` default to every domain's words."""
         nodes, rels = list(nodes), list(rels)
         concepts: dict[str, ConceptInfo] = {
             c.name: ConceptInfo(c.name, c.parent, tuple(s.lower() for s in c.synonyms), c.description)
@@ -132,7 +135,8 @@ class World:
                 name=e.name, type=kind, ancestors=tuple(ancestors), colour=colour, description=e.description,
                 x=e.position[0], words=tuple(w for w in e.name.lower().replace("-", "_").split("_") if w),
             )
-        return cls(entities=entities, concepts=concepts, model=model, revision=revision)
+        return cls(entities=entities, concepts=concepts, model=model, revision=revision,
+                   words=words if words is not None else domain_words())
 
     # types -------------------------------------------------------------------------------------
     def descendants(self, concept: str) -> set[str]:
@@ -155,7 +159,7 @@ class World:
         return False
 
     def type_senses(self, word: str) -> list[TypeSense]:
-        """The Concepts a word names (by name, synonym or lexicon), best first; plurals too."""
+        """The Concepts a word names (by name, synonym or the domain's type words), best first; plurals too."""
         senses = self._type_words.get(word) or self._type_words.get(lexicon.singular(word)) or []
         return sorted(senses, key=lambda s: -s.score)
 

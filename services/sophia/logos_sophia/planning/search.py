@@ -24,7 +24,7 @@ import heapq
 import time
 
 from logos_sophia.planning.grounding import Task
-from logos_sophia.planning.limits import MEMORY_CHECK_EVERY, over
+from logos_sophia.planning.limits import Limits
 
 
 class RelaxedPlanHeuristic:
@@ -43,8 +43,8 @@ class RelaxedPlanHeuristic:
         pre, add = task.pre, task.add
         # a general task is relaxed into unary rules: each operator, each of its conditional
         # effects (the operator's precondition plus the effect's condition) and each axiom
-        # (cost 0); ``owner`` maps a rule to its operator (-1 for axioms). Negated derived facts
-        # are taken as reachable (a safe relaxation), so the relaxation never cuts a real plan.
+        # (cost 0), and the rules reaching negated derived facts (``_relax_negated_axioms``);
+        # ``owner`` maps a rule to its operator (-1 for axioms). The relaxation never cuts a plan.
         self.general = task.general
         self.owner: list[int] | None = None
         self.always: frozenset[int] = frozenset()
@@ -406,7 +406,8 @@ class LandmarkCountHeuristic:
     are all accepted.
     """
 
-    def __init__(self, task: Task) -> None:
+    def __init__(self, task: Task, deadline: float | None = None) -> None:
+        # the back-chaining stops at ``deadline``, keeping the landmarks found
         n = task.num_ops
         pre_of: list[list[int]] = [[] for _ in task.facts]
         for o in range(n):
@@ -421,6 +422,8 @@ class LandmarkCountHeuristic:
         orders: set[tuple[int, int]] = set()
         queue = list(facts)
         while queue:
+            if deadline is not None and time.perf_counter() > deadline:
+                break
             lm = queue.pop(0)
             if lm in task.init:
                 continue
@@ -538,13 +541,14 @@ def greedy_search(
     ``unit_costs`` makes the heuristics count actions instead of summing costs (as LAMA's first
     search does). On a general task (conditional effects, axioms) landmarks and the lookahead
     are left out."""
-    lmh = LandmarkCountHeuristic(task) if landmarks and task.goal and not task.general else None
+    heur = RelaxedPlanHeuristic(task, unit_costs=unit_costs)
+    # (on general tasks landmarks cost more than they save in the ADL suite)
+    use_landmarks = landmarks and task.goal and not task.general
+    lmh = LandmarkCountHeuristic(task, deadline=deadline) if use_landmarks else None
     first_limit = FIRST_PHASE_EXPANSIONS
     if node_limit is not None and node_limit <= first_limit:
-        return _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, node_limit, boost, False,
-                     memory_limit)
-    first = _gbfs(task, RelaxedPlanHeuristic(task, unit_costs=unit_costs), lmh, deadline, first_limit, boost, False,
-                  memory_limit)
+        return _gbfs(task, heur, lmh, deadline, node_limit, boost, False, memory_limit)
+    first = _gbfs(task, heur, lmh, deadline, first_limit, boost, False, memory_limit)
     if first.status != "nodes":
         return first
     rest = None if node_limit is None else node_limit - first.expanded
@@ -628,8 +632,7 @@ def _gbfs(
     best_f = h0
     best_l = hl0
     expanded = 1
-    now = time.perf_counter
-    memory_check = 0
+    limits = Limits(deadline, memory_limit)
     while True:
         qi = -1
         for i in range(nq):
@@ -644,16 +647,13 @@ def _gbfs(
             continue
         parents[state] = (parent, o)
         if goal <= state:
-            return SearchOutcome("found", _extract(parents, state), expanded, generated, h0)
+            return SearchOutcome("found", extract_plan(parents, state), expanded, generated, h0)
         expanded += 1
         if node_limit is not None and expanded > node_limit:
             return SearchOutcome("nodes", [], expanded - 1, generated, h0)
-        if deadline is not None and now() > deadline:
-            return SearchOutcome("time", [], expanded, generated, h0)
-        if memory_limit is not None and expanded >= memory_check:
-            memory_check = expanded + MEMORY_CHECK_EVERY
-            if over(memory_limit):
-                return SearchOutcome("memory", [], expanded, generated, h0)
+        stop = limits.reached(expanded)
+        if stop is not None:
+            return SearchOutcome(stop, [], expanded, generated, h0)
         h, preferred, applicable = evaluate(state)
         if h is None:
             continue
@@ -687,7 +687,7 @@ def _gbfs(
                 break
             parents[nxt] = (state, tuple(path))
             if goal <= nxt:
-                return SearchOutcome("found", _extract(parents, nxt), expanded, generated, h0)
+                return SearchOutcome("found", extract_plan(parents, nxt), expanded, generated, h0)
             expanded += 1
             if node_limit is not None and expanded > node_limit:
                 return SearchOutcome("nodes", [], expanded - 1, generated, h0)
@@ -721,7 +721,9 @@ def _gbfs(
     return SearchOutcome("exhausted", [], expanded, generated, h0)
 
 
-def _extract(parents: dict, state) -> list[int]:
+def extract_plan(parents: dict, state) -> list[int]:
+    """The operators on the path to ``state`` through ``parents`` (state -> (parent, operator or
+    lookahead path)), in order."""
     plan = []
     entry = parents[state]
     while entry is not None:
