@@ -208,7 +208,7 @@ class Campaign:
         victim = next(c for c in state.components if c.name == component)
         noticed, blamed = None, ""
         with self.bus() as bus, GoalFollower(bus) as follower:
-            follower.achieve(Goal(facts=(Fact("in", GOALS[0]),)), step_delay_s=3.0)
+            follower.achieve(Goal(facts=(Fact("in", GOALS[0]),)))
             killed_at = None
             try:
                 for event in follower.events(120):

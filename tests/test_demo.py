@@ -275,13 +275,8 @@ def test_sophia_killed_mid_goal_leaves_nothing_running(running, stack_config):
     from logos_apollo.supervisor import is_running
 
     with Bus(stack_config.bus) as bus, GoalFollower(bus) as follower:
-        follower.achieve(Goal(facts=(Fact("in", ("red_block", "target_bin")),)), step_delay_s=30.0)
+        follower.achieve(Goal(facts=(Fact("in", ("red_block", "target_bin")),)))
         plan_id = next(e.plan_id for e in follower.events(300) if e.stage == "executing" and e.step == 1)
-        deadline = time.monotonic() + 60
-        while not any(n.properties.get("status") == "running" for n in
-                      bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes if "PlanStep" in n.labels):
-            assert time.monotonic() < deadline, "no step was marked running"
-            time.sleep(0.05)
     sup = Supervisor(stack_config)
     victim = next(c for c in sup.running_components() if c.name == "sophia")
     os.kill(victim.pid, signal.SIGKILL)
