@@ -221,7 +221,10 @@ class Campaign:
             except LogosError as exc:
                 noticed = time.monotonic() - killed_at if killed_at else None
                 blamed = f"{type(exc).__name__}: {exc}"[:200]
-        committed = self.counts()
+        try:
+            committed = self.counts()
+        except Exception as exc:  # noqa: BLE001 - Neo4j itself was the one killed
+            committed = f"unreadable: {type(exc).__name__}"
         restart_s = self.up()
         lost = {k: before[k] - v for k, v in self.counts().items() if v < before[k]}
         try:
