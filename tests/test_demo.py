@@ -22,7 +22,7 @@ from logos_shared.messages import hermes, sophia, talos
 from logos_shared.topology import service
 
 from conftest import free_port
-from support.waiting import wait_subscribed
+from support.waiting import wait_subscribed, wait_until
 
 RERUN = Path(sys.executable).parent / "rerun"
 
@@ -460,3 +460,51 @@ def test_logos_plan_pddl_refuses_what_the_hcg_cannot_hold(running, tmp_path):
     assert re.search(r"(forall|when|conditional|quantif)", result.stderr, flags=re.I), result.stderr
     assert re.search(r"line \d+", result.stderr), result.stderr
     assert query(running, "MATCH (n) RETURN count(n)")[0][0] == before
+
+
+def test_sophia_killed_mid_goal_leaves_nothing_running(running, stack_config):
+    """kill -9 of sophia while a step runs: at its restart the plan and step are marked interrupted."""
+    import signal
+
+    from logos_apollo.client import GoalFollower
+    from logos_apollo.supervisor import is_running
+
+    with Bus(stack_config.bus) as bus, GoalFollower(bus) as follower:
+        follower.achieve(Goal(facts=(Fact("in", ("red_block", "target_bin")),)))
+        plan_id = next(e.plan_id for e in follower.events(300) if e.stage == "executing" and e.step == 1)
+    sup = Supervisor(stack_config)
+    victim = next(c for c in sup.running_components() if c.name == "sophia")
+    os.kill(victim.pid, signal.SIGKILL)
+    wait_until(lambda: not is_running(victim.pid, victim.marker), 30, "the killed sophia gone")
+    with Bus(stack_config.bus) as bus:
+        left = bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes
+        assert "running" in {n.properties.get("status") for n in left}  # what a crash leaves
+        steps_left_running = {n.uuid for n in left if "PlanStep" in n.labels and n.properties.get("status") == "running"}
+        sup.restart_service(service("sophia"), bus)
+
+        def settled():
+            nodes = bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id)).nodes
+            statuses = {n.uuid: n.properties.get("status") for n in nodes if {"Plan", "PlanStep"} & set(n.labels)}
+            return None if "running" in statuses.values() else (nodes, statuses)
+
+        nodes, statuses = wait_until(settled, 120, "the restarted sophia marking the plan interrupted")
+    plan = next(n for n in nodes if "Plan" in n.labels)
+    assert plan.properties["status"] == "interrupted" and "interrupted: found still running" in plan.properties["description"]
+    assert all(statuses[u] == "interrupted" for u in steps_left_running), statuses
+
+
+def test_concurrent_goals_queue_in_order_and_never_interleave(running, stack_config):
+    events: list = []
+    goals = [Goal(facts=(Fact("in", (block, "target_bin")),)) for block in ("red_block", "blue_block", "green_block")]
+    with Bus(stack_config.bus) as bus, bus.subscribe(sophia.PROGRESS, events.append):
+        wait_subscribed(stack_config.bus, sophia.PROGRESS)
+        accepted = [bus.call(sophia.ACHIEVE, sophia.Achieve(goal=g, execute=False)) for g in goals]
+        ids = [a.goal_id for a in accepted]
+        wait_until(lambda: sum(1 for e in events if e.stage == "recorded" and e.goal_id in ids) == len(ids), 600,
+                   "every queued goal recorded")
+    assert [a.queue_position for a in accepted] == [0, 1, 2]
+    queued = [(e.goal_id, e.queue_position) for e in events if e.stage == "queued"]
+    assert (ids[1], 1) in queued and (ids[2], 2) in queued and (ids[2], 1) in queued
+    work = [e.goal_id for e in events if e.goal_id in ids and e.stage != "queued"]
+    blocks = [g for i, g in enumerate(work) if i == 0 or work[i - 1] != g]
+    assert blocks == ids, "goals interleaved"

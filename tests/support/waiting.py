@@ -36,7 +36,8 @@ def wait_subscribed(bus_config, topic, deadline: float = 30.0) -> None:
     """Wait until the router knows a subscriber of `topic`, so that another process's events reach it.
 
     A publisher in a second session matches only once the subscription has propagated through the
-    router, which is what a publisher in a service process needs too.
+    router, which is what a publisher in a service process needs too. The probe comes as the role that
+    publishes `topic` (the router tells only a publisher of a topic about its subscribers).
     """
     from logos_shared import access, keys
     from logos_shared.bus import Bus

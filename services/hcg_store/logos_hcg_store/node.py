@@ -9,7 +9,7 @@ import neo4j
 from pymilvus import MilvusException
 
 from logos_hcg_store.semantic import SemanticIndex
-from logos_hcg_store.service import HcgService
+from logos_hcg_store.service import HcgService, ReindexJournal
 from logos_hcg_store.store import GraphStore
 from logos_shared.embedding import UniversalSentenceEncoder
 from logos_shared.errors import Unavailable
@@ -18,6 +18,8 @@ from logos_shared.messages import hcg_store as msg
 from logos_shared.messages import validator as vmsg
 from logos_shared.node import Node, run_node
 from logos_shared.ontology import load_ontology
+
+log = logging.getLogger("logos.hcg_store")
 
 
 log = logging.getLogger("logos.hcg_store")
@@ -47,11 +49,12 @@ class HcgStoreNode(Node):
         store.ensure_schema()
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder(),
                                    store.ontology)
-        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev))
+        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev),
+                              ReindexJournal(self.config.home_path / "hcg-store" / "reindex-pending"))
         # a commit cut short after its Neo4j transaction (a crash, a kill) left Milvus behind: catch up
-        synced = self.hcg.resync()
-        log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", synced.embedded,
-                 synced.removed, synced.total)
+        recovered = self.hcg.recover()
+        log.info("Milvus reconciled with Neo4j: %d embedded, %d removed, %d nodes", recovered.embedded,
+                 recovered.removed, recovered.total)
         hcg = self.hcg
         if self.index.created:  # a new home, or an index of an older layout: embed what Neo4j holds
             log.info("semantic index created; rebuilding it from Neo4j: %s", hcg.resync())
