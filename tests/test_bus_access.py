@@ -170,9 +170,6 @@ def test_a_dead_router_is_named_not_the_service(network):
             bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id="nobody-serves-this"))
         comp = private_router[network.bus.router_endpoint]
         os.kill(comp.pid, signal.SIGKILL)
-        deadline = time.monotonic() + 30
-        while list(bus.session.info.routers_zid()):
-            assert time.monotonic() < deadline, "the session never noticed the router had gone"
-            time.sleep(0.05)
+        wait_until(lambda: not list(bus.session.info.routers_zid()), 30, "the session noticing the router gone")
         with pytest.raises(NoRouter, match="router"):
             bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id="nobody-serves-this"))
