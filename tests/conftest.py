@@ -132,6 +132,15 @@ def hcg_services(config, router, neo4j_server):
         proc.stop()
 
 
+@pytest.fixture(scope="module")
+def talos_proc(config, router):
+    """talos as its own process: `logos ontology load` checks a domain against its skills."""
+    proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos.log")
+    _wait_present(config, "talos", proc, 90)
+    yield proc
+    assert proc.stop() == 0, proc.log.read_text()
+
+
 MILVUS_PYTHON = TESTS.parent / ".venv-milvus" / "bin" / "python"
 
 

@@ -9,18 +9,8 @@ import sys
 
 import neo4j
 import pytest
-from conftest import ServiceProcess, _wait_present
 
-from logos_shared.messages import talos
 from logos_shared.ontology import default_domain_path
-
-
-@pytest.fixture(scope="module")
-def talos_proc(config, router):
-    proc = ServiceProcess(["-m", "logos_talos.node"], config.home_path / "logs" / "talos-domains.log")
-    _wait_present(config, talos.SERVICE, proc, 90)
-    yield proc
-    assert proc.stop() == 0, proc.log.read_text()
 
 
 @pytest.fixture()

@@ -23,7 +23,7 @@ REQUESTS = Path(__file__).resolve().parent / "data" / "requests.toml"
 
 
 @pytest.fixture(scope="module")
-def loaded(config, hcg_services):
+def loaded(config, hcg_services, talos_proc):
     result = subprocess.run([sys.executable, "-m", "logos_apollo.cli", "ontology", "load"],
                             capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr

@@ -61,16 +61,19 @@ class HcgService:
     def recover(self) -> msg.ResyncReply:
         """At start: bring Milvus back in agreement with Neo4j after any crash, a commit cut between the
         two stores included (the journal names what it changed)."""
+        embedded = removed = 0
         if self.journal is not None:
             entries, uuids = self.journal.pending()
             if uuids:
                 live = [n for n in (self.store.node(u) for u in sorted(uuids)) if n is not None]
-                self.index.delete(uuids - {n.uuid for n in live})
-                self.index.upsert(live)
+                gone = uuids - {n.uuid for n in live}
+                self.index.delete(gone)
+                embedded, removed = self.index.upsert(live), len(gone)
                 log.warning("re-indexed %d nodes of %d commits cut short", len(uuids), len(entries))
             for entry in entries:
                 entry.unlink()
-        return self.resync()
+        synced = self.resync()
+        return msgspec.structs.replace(synced, embedded=synced.embedded + embedded, removed=synced.removed + removed)
 
     # the commit path -------------------------------------------------------------------------
     def commit(self, change: GraphChange, reason: str = "") -> msg.Committed | msg.Rejected:
