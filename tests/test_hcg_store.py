@@ -359,15 +359,22 @@ def test_slow_queries_are_stopped_by_neo4j_and_cannot_block_the_store(config, ba
     threads = [threading.Thread(target=slow) for _ in range(2)]
     for t in threads:
         t.start()
+
     def refused() -> Unavailable | None:
         try:
-            bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one"))
+            bus.call(hcg.QUERY, hcg.Query(cypher="RETURN 1 AS one"), timeout=30)
         except Unavailable as exc:
             return exc
         return None
 
+    def ended_early() -> str | None:
+        return f"a slow query ended before the check: {outcomes}" if outcomes else None
+
+    wait_until(lambda: user_transactions(config).count(SLOW_QUERY) == 2, 60,
+               "both slow queries running in Neo4j", abort=ended_early)
     # both query slots taken: a third query is refused at once, not queued
-    refusal = wait_until(refused, 30, "a query refused while the slow ones hold both slots")
+    refusal = refused()
+    assert refusal is not None, f"a third query ran while two held the slots ({outcomes})"
     assert refusal.detail.get("limit") == "query_slots"
     assert bus.call(hcg.LIST_PLANS, hcg.ListPlans()) is not None  # other callers are still served
     for t in threads:
