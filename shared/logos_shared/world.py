@@ -7,7 +7,7 @@ tagged union (``Failure``, tag field ``kind``) so a caller can branch on what we
 
 from __future__ import annotations
 
-from typing import Annotated, Union
+from typing import Annotated, Literal, Union
 
 import msgspec
 
@@ -29,7 +29,11 @@ Quat = tuple[QuatPart, QuatPart, QuatPart, QuatPart]
 Length = Annotated[float, msgspec.Meta(gt=0, le=MAX_EXTENT)]
 Size3 = tuple[Length, Length, Length]
 Rgba = tuple[Unit, Unit, Unit, Unit]
-Friction = tuple[NonNegative, NonNegative, NonNegative]
+MAX_FRICTION = 5.0
+"""Largest sliding friction coefficient a body may have (real materials stay well below it)."""
+SlidingFriction = Annotated[float, msgspec.Meta(gt=0, le=MAX_FRICTION)]
+Friction = tuple[SlidingFriction, NonNegative, NonNegative]
+"""Sliding (in (0, 5]), torsional and rolling coefficients."""
 
 #: The pose name used in ``arm_at(gripper, elsewhere)`` when the tool point is at no known place.
 ELSEWHERE = "elsewhere"
@@ -121,13 +125,21 @@ class GripperSpec(SceneStruct):
     home: Vec3 = (0.0, -0.25, 0.7)
     reach_min: Vec3 = (-0.35, -0.35, 0.415)
     reach_max: Vec3 = (0.35, 0.35, 0.9)
-    #: force limit of each finger actuator, newtons.
+    #: force of each finger in a normal grasp, newtons.
     grip_force: Positive = 5.0
+    #: force of each finger in a firm grasp (the fingers' force rating), newtons.
+    firm_grip_force: Positive = 15.0
+    #: payload rating: the largest mass the gantry's lift may carry, kilograms.
+    payload: Positive = 1.0
     #: of the finger pads; against a block the block's own friction applies (blocks take priority).
     finger_friction: Friction = (1.5, 0.01, 0.0001)
     #: opening of each finger from the centre line when open, metres.
     finger_open: Positive = 0.04
     max_speed: Positive = 0.3
+    #: tool speed of a normal carry to a bin (MoveToPlace, MoveToPlaceViaWaypoint), m/s.
+    carry_speed: Positive = 0.3
+    #: tool speed of a slow carry (MoveToPlaceSlowly), m/s.
+    slow_carry_speed: Positive = 0.1
     #: tool height above the table top when moving over blocks and when lifting one.
     carry_height: Positive = 0.12
     #: tool height above the table top of the high waypoint of MoveToPlaceViaWaypoint.
@@ -186,6 +198,10 @@ class SceneSpec(SceneStruct):
             raise ValueError("gripper reach_min must be below reach_max on every axis")
         if any(not (a <= h <= b) for a, h, b in zip(lo, self.gripper.home, hi)):
             raise ValueError("gripper home must be within reach")
+        if self.gripper.firm_grip_force < self.gripper.grip_force:
+            raise ValueError("gripper firm_grip_force must be at least its grip_force")
+        if self.gripper.slow_carry_speed > self.gripper.carry_speed:
+            raise ValueError("gripper slow_carry_speed must be at most its carry_speed")
         for b in self.bins:
             if 2 * b.wall >= min(b.size[0], b.size[1]) or b.wall >= b.size[2]:
                 raise ValueError(f"bin {b.name!r}: walls too thick for its size")
@@ -270,6 +286,48 @@ class Unreachable(Failure, tag="unreachable"):
     position: Vec3
     #: (min, max) per axis x, y, z.
     limits: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
+    #: the gantry joint whose range the position leaves (e.g. ``gripper_z``), the bound it passes
+    #: (``min``/``max``) and that bound, metres, world frame.
+    joint: str = ""
+    bound: Literal["min", "max", ""] = ""
+    limit: float = 0.0
+
+    @property
+    def excess(self) -> float:
+        """How far past the bound the position lies, metres."""
+        axis = "xyz".index(self.joint[-1]) if self.joint else 0
+        return abs(self.position[axis] - self.limit) if self.joint else 0.0
+
+
+class Slipped(Failure, tag="slipped"):
+    """The held body moved relative to the fingers by more than ``tolerance`` while both pads held it."""
+
+    body: str
+    #: how far it had moved from where it sat in the fingers, metres.
+    distance: float
+    tolerance: float
+    #: simulated time it passed the tolerance, and seconds into the step.
+    at_time: float
+    into_step_s: float
+    #: tool speed at that moment, m/s.
+    tool_speed: float
+
+
+class Overloaded(Failure, tag="overloaded"):
+    """An actuator's force went past the gripper's rating (the lift past the payload's weight)."""
+
+    actuator: str
+    #: the rating the force is held against (``payload``) and the force it allows, newtons.
+    rating: Literal["payload"]
+    limit: float
+    #: the force measured, newtons, and when.
+    force: float
+    at_time: float
+
+    @property
+    def excess(self) -> float:
+        """By how much the force passed the limit, newtons."""
+        return self.force - self.limit
 
 
 class StepTimeout(Failure, tag="timeout"):
@@ -284,7 +342,8 @@ class InvalidStep(Failure, tag="invalid_step"):
     reason: str
 
 
-AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, StepTimeout, UnknownEntity, InvalidStep]
+AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, Slipped, Overloaded, StepTimeout,
+                   UnknownEntity, InvalidStep]
 
 
 class StepOutcome(msgspec.Struct, frozen=True):

@@ -21,6 +21,8 @@ from logos_shared.world import (
     Collision,
     InvalidStep,
     ObjectDropped,
+    Overloaded,
+    Slipped,
     Step,
     StepOutcome,
     StepTimeout,
@@ -39,6 +41,9 @@ SETTLE_BUDGET = 1.5
 DROP_DISTANCE = 0.02
 #: ... or when a pad has lost contact for this long, seconds.
 DROP_GRACE = 0.06
+#: a held block has slipped when it moves this far from where it sat in the fingers while both pads
+#: still touch it, metres.
+SLIP_TOLERANCE = 0.005
 #: outer-loop integral gain on the tool position error (1/s) and its bound (m): removes the sag of
 #: the position servos under a carried load.
 KI, BIAS_LIMIT = 6.0, 0.03
@@ -135,19 +140,30 @@ class Runner:
                 other = b if a in self._moving else a
                 self.stop()
                 raise StepFailed(Collision(lay.entity_names[other], float(d.time), vec3(contacts.positions[i])))
+        lift = float(d.actuator_force[lay.lift_ctrl])
+        if lift > lay.lift_limit:
+            self.stop()
+            raise StepFailed(Overloaded(lay.model.actuator(lay.lift_ctrl).name, "payload", round(lay.lift_limit, 6),
+                                        round(lift, 6), float(d.time)))
         held = self._guard.held
         if held is not None:
             info = lay.blocks[held]
             pos = lay.block_pos(d, held)
-            if contacts.touching(lay.pads[0], info.geom) and contacts.touching(lay.pads[1], info.geom):
+            gripped = contacts.touching(lay.pads[0], info.geom) and contacts.touching(lay.pads[1], info.geom)
+            if gripped:
                 self._lost = None
             elif self._lost is None:
                 self._lost = (float(d.time), pos)
-            far = np.linalg.norm(pos - lay.tool(d) - self._grip_offset) > DROP_DISTANCE
-            if far or (self._lost is not None and d.time - self._lost[0] >= DROP_GRACE):
+            moved = float(np.linalg.norm(pos - lay.tool(d) - self._grip_offset))
+            if moved > DROP_DISTANCE or (self._lost is not None and d.time - self._lost[0] >= DROP_GRACE):
                 at, where = self._lost if self._lost is not None else (float(d.time), pos)
                 self.stop()
                 raise StepFailed(ObjectDropped(held, at, vec3(where)))
+            if gripped and moved > SLIP_TOLERANCE:
+                speed = lay.tool_speed(d)
+                self.stop()
+                raise StepFailed(Slipped(held, round(moved, 6), SLIP_TOLERANCE, float(d.time),
+                                         round(float(d.time) - self.t0, 6), round(speed, 6)))
         if d.time > self.deadline:
             self.stop()
             raise StepFailed(StepTimeout(round(float(d.time) - self.t0, 6)))
@@ -218,10 +234,14 @@ class Runner:
         while np.linalg.norm(lay.tool(d) - target) > SETTLE_DISTANCE or lay.tool_speed(d) > SETTLE_SPEED:
             self.track(target)
 
-    def fingers(self, close: bool, duration: float) -> None:
-        """Command the fingers and wait until they stop moving (at most ``duration``)."""
+    def fingers(self, close: bool, duration: float, force: float | None = None) -> None:
+        """Command the fingers and wait until they stop moving (at most ``duration``).
+
+        A close squeezes with ``force`` newtons per finger (default: the gripper's normal grip force).
+        """
         lay, d = self.layout, self.data
         d.ctrl[lay.finger_ctrl] = -FINGER_OVERCLOSE if close else self.g.finger_open
+        d.ctrl[lay.squeeze_ctrl] = max((force or self.g.grip_force) - self.g.grip_force, 0.0) if close else 0.0
         t_end = float(d.time) + duration
         t_min = float(d.time) + 0.1
         while d.time < t_end:

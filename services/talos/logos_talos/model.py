@@ -46,6 +46,8 @@ class GripperNames:
     right_joint: str
     left_actuator: str
     right_actuator: str
+    left_squeeze: str
+    right_squeeze: str
 
     @classmethod
     def of(cls, name: str) -> GripperNames:
@@ -62,6 +64,8 @@ class GripperNames:
             right_joint=f"{name}_right",
             left_actuator=f"{name}_left_act",
             right_actuator=f"{name}_right_act",
+            left_squeeze=f"{name}_left_squeeze",
+            right_squeeze=f"{name}_right_squeeze",
         )
 
 
@@ -153,6 +157,10 @@ def _add_gripper(root, scene: SceneSpec) -> None:
         root.actuator.add("position", name=actuator, joint=joint, kp=FINGER_KP, kv=FINGER_KV,
                           ctrlrange=[-FINGER_OVERCLOSE, g.finger_open + 0.005], ctrllimited=True,
                           forcerange=[-g.grip_force, g.grip_force], forcelimited=True)
+    # A firm grasp adds a closing force on top of the servo's, up to the fingers' force rating.
+    for joint, squeeze in ((n.left_joint, n.left_squeeze), (n.right_joint, n.right_squeeze)):
+        root.actuator.add("motor", name=squeeze, joint=joint, gear=[-1],
+                          ctrlrange=[0, max(g.firm_grip_force - g.grip_force, 1e-6)], ctrllimited=True)
 
 
 def build_mjcf(scene: SceneSpec) -> mjcf.RootElement:

@@ -32,12 +32,14 @@ def pick_and_place(
     start: str = HOME,
     surface: str = "table",
     via_waypoint: bool = False,
+    move: str = "MoveToPlace",
+    grasp: str = "Grasp",
 ) -> tuple[Step, ...]:
-    """The four grounded steps that put ``block`` into ``bin_name``."""
-    move = "MoveToPlaceViaWaypoint" if via_waypoint else "MoveToPlace"
+    """The four grounded steps that put ``block`` into ``bin_name`` (``move`` and ``grasp``: the variants)."""
+    move = "MoveToPlaceViaWaypoint" if via_waypoint else move
     return (
         Step("MoveToPreGrasp", (gripper, start, block), step_id="1"),
-        Step("Grasp", (gripper, block, surface), step_id="2"),
+        Step(grasp, (gripper, block, surface), step_id="2"),
         Step(move, (gripper, block, block, bin_name), step_id="3"),
         Step("Release", (gripper, block, bin_name), step_id="4"),
     )
@@ -49,6 +51,33 @@ def with_block(scene: SceneSpec, name: str, **changes) -> SceneSpec:
         raise KeyError(name)
     blocks = tuple(msgspec.structs.replace(b, **changes) if b.name == name else b for b in scene.blocks)
     return msgspec.structs.replace(scene, blocks=blocks)
+
+
+def with_gripper(scene: SceneSpec, **changes) -> SceneSpec:
+    """The scene with some fields of the gripper changed (carry_speed=, payload=, ...)."""
+    return msgspec.structs.replace(scene, gripper=msgspec.structs.replace(scene.gripper, **changes))
+
+
+HEAVY = {"mass": 0.8, "friction": (1.0, 0.01, 0.0001)}
+"""The red block of the heavy scenario: within the payload rating, near what a normal grasp holds."""
+FAST_GANTRY = {"carry_speed": 3.0, "slow_carry_speed": 0.3}
+"""The gripper of the heavy scenario: a fast carry (its accelerations slip a heavy block) and a slow one."""
+TOO_HEAVY = {"mass": 2.0}
+"""The red block of the too-heavy scenario: twice the gripper's payload rating."""
+SLIPPERY = {"mass": 0.1, "friction": (0.08, 0.01, 0.0001)}
+"""The red block of the slippery scenario: the normal grip force cannot hold its weight, the firm one can."""
+
+
+def heavy_scene() -> SceneSpec:
+    return with_gripper(with_block(default_scene(), "red_block", **HEAVY), **FAST_GANTRY)
+
+
+def too_heavy_scene() -> SceneSpec:
+    return with_block(default_scene(), "red_block", **TOO_HEAVY)
+
+
+def slippery_scene() -> SceneSpec:
+    return with_block(default_scene(), "red_block", **SLIPPERY)
 
 
 def wall_scene(height: float = 0.25) -> SceneSpec:

@@ -11,7 +11,8 @@ Bin        an open box; position required (``position_z`` is the centre of the w
 Table /    the table (at most one); everything optional
 Surface
 Gripper    the gripper (at most one); ``friction`` is the finger pads'; its position is its home when
-           the graph has no ``home`` pose
+           the graph has no ``home`` pose; ``grip_force``, ``firm_grip_force``, ``payload``,
+           ``carry_speed``, ``slow_carry_speed`` (its ratings) optional
 Pose       ``home`` is the gripper's home (``position_*`` required); ``elsewhere`` is the world's own
            "at no known place"; other poses are left out
 Obstacle   a static box; position and all three sizes required
@@ -20,7 +21,7 @@ Camera     a fixed camera (at most one); ``position_*`` optional, it looks at th
 
 Entities of other types (a Cup, a Sensor that is not a camera, no type at all) are left out, each
 with a one-line reason. A required property that is missing, or any value that is not usable (not a
-number, not positive, an unknown colour, a name a scene cannot use) raises `InvalidEntity`, a
+number, not positive, a friction outside (0, 5], an unknown colour, a name a scene cannot use) raises `InvalidEntity`, a
 `BadRequest` that names the entity and the property. Geometry is in metres and kilograms, world frame,
 z up; ``size_*`` are full extents; ``friction`` is the sliding coefficient.
 """
@@ -40,6 +41,7 @@ from logos_shared.records.entities import AXES
 from logos_shared.world import (
     ELSEWHERE,
     HOME,
+    MAX_FRICTION,
     BinSpec,
     BlockSpec,
     CameraSpec,
@@ -154,9 +156,17 @@ class _Entity:
                             f"unknown colour {raw!r}; known: {', '.join(sorted(COLOURS))} or #rrggbb")
 
     def friction(self, default: tuple[float, float, float]) -> tuple[float, float, float]:
-        if self.view.friction is None:
+        value = self.view.friction
+        if value is None:
             return default
-        return (self.check("friction", self.view.friction, non_negative=True), default[1], default[2])
+        if not 0 < value <= MAX_FRICTION:
+            raise InvalidEntity(self.name, "friction", f"must be in (0, {MAX_FRICTION:g}], not {value!r}")
+        return (value, default[1], default[2])
+
+    def ratings(self) -> dict[str, float]:
+        """The gripper's ratings the graph gives, each positive."""
+        given = msgspec.structs.asdict(self.view.ratings) if self.view.ratings is not None else {}
+        return {name: self.check(name, value, positive=True) for name, value in given.items() if value is not None}
 
 
 def _kind_of(entity: EntityView) -> str | None:
@@ -289,7 +299,7 @@ def _gripper(e: _Entity, home: tuple[float, float, float] | None) -> GripperSpec
     d = GripperSpec()
     if home is None:
         home = e.vector("position", d.home) if e.has_position() else d.home
-    return GripperSpec(name=e.name, home=home, finger_friction=e.friction(d.finger_friction))
+    return GripperSpec(name=e.name, home=home, finger_friction=e.friction(d.finger_friction), **e.ratings())
 
 
 def _camera(e: _Entity, table: TableSpec) -> CameraSpec:

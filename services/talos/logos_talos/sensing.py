@@ -77,6 +77,10 @@ class Layout:
         self.finger_qpos = np.array([model.joint(j).qposadr[0] for j in (n.left_joint, n.right_joint)])
         self.finger_qvel = np.array([model.joint(j).dofadr[0] for j in (n.left_joint, n.right_joint)])
         self.finger_ctrl = np.array([model.actuator(a).id for a in (n.left_actuator, n.right_actuator)])
+        self.squeeze_ctrl = np.array([model.actuator(a).id for a in (n.left_squeeze, n.right_squeeze)])
+        #: the vertical (lift) actuator, and the force the payload rating allows it, newtons.
+        self.lift_ctrl = int(self.arm_ctrl[2])
+        self.lift_limit = g.payload * abs(scene.physics.gravity[2])
         self.pads = (model.geom(n.left_pad).id, model.geom(n.right_pad).id)
 
         # Entities: the root bodies (children of the world body), plus the floor for the world body.
@@ -144,7 +148,16 @@ class Layout:
         return float(data.qpos[self.finger_qpos].sum())
 
     def in_reach(self, point: np.ndarray) -> bool:
-        return bool(np.all(point >= self.reach_min - 1e-9) and np.all(point <= self.reach_max + 1e-9))
+        return self.beyond_reach(point) is None
+
+    def beyond_reach(self, point: np.ndarray) -> tuple[int, str, float] | None:
+        """The first gantry axis whose range ``point`` leaves: (axis, "min" or "max", the bound); None in reach."""
+        for axis in range(3):
+            if point[axis] < self.reach_min[axis] - 1e-9:
+                return axis, "min", float(self.reach_min[axis])
+            if point[axis] > self.reach_max[axis] + 1e-9:
+                return axis, "max", float(self.reach_max[axis])
+        return None
 
     def place_position(self, name: str, data: mujoco.MjData) -> np.ndarray | None:
         """The tool position that arm_at(gripper, name) refers to, or None for a non-place."""

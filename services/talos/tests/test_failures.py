@@ -11,13 +11,17 @@ from logos_shared.world import (
     GraspFailed,
     InvalidStep,
     ObjectDropped,
+    Overloaded,
+    Slipped,
     StepTimeout,
     Pose,
     Step,
     UnknownEntity,
     Unreachable,
 )
-from logos_talos.scenarios import default_scene, pick_and_place, wall_scene, with_block
+from logos_talos.controllers import SLIP_TOLERANCE
+from logos_talos.scenarios import (default_scene, heavy_scene, pick_and_place, slippery_scene, too_heavy_scene,
+                                   wall_scene, with_block)
 from logos_talos.world import World
 
 
@@ -39,23 +43,51 @@ def test_a_wall_makes_the_direct_transfer_collide_but_not_the_waypoint():
     assert world.snapshot() == start
 
 
-@pytest.mark.parametrize(
-    "changes",
-    [
-        {"friction": (0.05, 0.01, 0.0001)},  # slippery
-        {"mass": 2.0},  # heavier than the grip force can hold
-    ],
-    ids=["slippery", "heavy"],
-)
-def test_a_block_the_grip_cannot_hold_fails_typed(changes):
-    world = World(with_block(default_scene(), "red_block", **changes))
-    result = world.simulate(pick_and_place())
-    assert not result.success
-    index = result.first_failure_index
-    failure = result.outcomes[index].failure
-    assert isinstance(failure, (GraspFailed, ObjectDropped)), failure
-    assert index in (1, 2)  # at the grasp (lift) or during the transfer
-    assert Fact("holding", ("gripper", "red_block")) not in result.outcomes[index].observed.facts
+def test_a_slippery_block_slips_out_of_a_normal_grasp_and_is_held_by_a_firm_one():
+    world = World(slippery_scene())
+    start = world.snapshot()
+    normal = world.simulate(pick_and_place())
+    assert not normal.success and normal.first_failure_index == 1
+    slip = normal.outcomes[1].failure
+    assert isinstance(slip, Slipped) and slip.body == "red_block", slip
+    assert slip.distance > slip.tolerance == SLIP_TOLERANCE
+    assert 0 < slip.into_step_s <= normal.outcomes[1].sim_duration
+    assert Fact("holding", ("gripper", "red_block")) not in normal.outcomes[1].observed.facts
+    firm = world.simulate(pick_and_place(grasp="GraspFirmly"))
+    assert firm.success, [o.failure for o in firm.outcomes]
+    assert Fact("in", ("red_block", "target_bin")) in firm.outcomes[-1].observed.facts
+    assert world.snapshot() == start
+
+
+def test_a_heavy_block_slips_in_a_fast_carry_and_not_in_a_slow_one():
+    world = World(heavy_scene())
+    fast = world.simulate(pick_and_place())
+    assert not fast.success and fast.first_failure_index == 2
+    slip = fast.outcomes[2].failure
+    assert isinstance(slip, Slipped) and slip.distance > SLIP_TOLERANCE, slip
+    assert slip.tool_speed > world.scene.gripper.slow_carry_speed
+    assert slip.at_time > fast.outcomes[1].observed.time
+    slow = world.simulate(pick_and_place(move="MoveToPlaceSlowly"))
+    assert slow.success, [o.failure for o in slow.outcomes]
+    assert Fact("in", ("red_block", "target_bin")) in slow.outcomes[-1].observed.facts
+
+
+@pytest.mark.parametrize("grasp", ["Grasp", "GraspFirmly"])
+def test_a_block_above_the_payload_rating_overloads_the_lift_in_either_grasp(grasp):
+    world = World(too_heavy_scene())
+    result = world.simulate(pick_and_place(grasp=grasp))
+    assert not result.success and result.first_failure_index == 1
+    failure = result.outcomes[1].failure
+    assert isinstance(failure, Overloaded), failure
+    assert failure.actuator == "gripper_az" and failure.rating == "payload"
+    assert failure.limit == pytest.approx(world.scene.gripper.payload * 9.81)
+    assert failure.excess > 0
+    assert Fact("gripper_empty", ("gripper",)) in result.outcomes[1].observed.facts
+
+
+def test_a_block_within_the_rating_does_not_overload():
+    world = World(with_block(default_scene(), "red_block", mass=0.8))
+    assert world.simulate(pick_and_place()).success
 
 
 def test_the_same_block_with_normal_friction_and_mass_is_held():
@@ -99,6 +131,8 @@ def test_a_block_beyond_reach_is_unreachable_before_moving():
     assert outcome.failure.target == "red_block"
     assert outcome.failure.position[0] == pytest.approx(0.38, abs=1e-3)
     assert outcome.failure.limits[0] == (-0.35, 0.35)
+    assert (outcome.failure.joint, outcome.failure.bound, outcome.failure.limit) == ("gripper_x", "max", 0.35)
+    assert outcome.failure.excess == pytest.approx(0.03, abs=1e-3)
     assert outcome.sim_duration == 0.0 and world.snapshot() == before
 
 

@@ -37,6 +37,21 @@ def test_default_scene_round_trips_and_has_the_vocabulary():
         assert b.size == (0.04, 0.04, 0.04) and b.mass == 0.05
 
 
+@pytest.mark.parametrize("friction", [0.0, -0.5, 5.5])
+def test_a_friction_outside_its_range_is_rejected_naming_it(friction):
+    bad = msgspec.to_builtins(default_scene())
+    bad["blocks"][0]["friction"] = [friction, 0.01, 0.0001]
+    with pytest.raises(msgspec.ValidationError, match=r"\$\.blocks\[0\]\.friction\[0\]"):
+        scene_decoder.decode(msgspec.msgpack.encode(bad))
+
+
+def test_a_zero_payload_rating_is_rejected_naming_it():
+    bad = msgspec.to_builtins(default_scene())
+    bad["gripper"]["payload"] = 0.0
+    with pytest.raises(msgspec.ValidationError, match=r"\$\.gripper\.payload"):
+        scene_decoder.decode(msgspec.msgpack.encode(bad))
+
+
 def test_non_positive_mass_or_size_is_rejected():
     bad = msgspec.to_builtins(default_scene())
     bad["blocks"][0]["mass"] = 0.0

@@ -106,6 +106,10 @@ def test_malformed_entities_give_a_typed_error_naming_entity_and_property(domain
         (with_properties(nodes, "green_block", size_y="big"), "green_block", "size_y"),
         (with_properties(nodes, "target_bin", colour="ultraviolet"), "target_bin", "colour"),
         (with_properties(nodes, "table", friction=-0.5), "table", "friction"),
+        (with_properties(nodes, "red_block", friction=0.0), "red_block", "friction"),
+        (with_properties(nodes, "red_block", friction=5.5), "red_block", "friction"),
+        (with_properties(nodes, "gripper", payload=0.0), "gripper", "payload"),
+        (with_properties(nodes, "gripper", grip_force=-1.0), "gripper", "grip_force"),
         (with_properties(nodes, "home", position_z=2.0), "home", "position"),
         (with_properties(nodes, "blue_block", name="blue block"), "blue block", "name"),
     ]
@@ -116,6 +120,13 @@ def test_malformed_entities_give_a_typed_error_naming_entity_and_property(domain
         assert (info.value.entity, info.value.property) == (name, prop), info.value
         assert info.value.detail == {"entity": name, "property": prop}
         assert name in str(info.value) and prop in str(info.value)
+
+
+def test_the_grippers_ratings_come_from_the_graph(domain):
+    nodes, rels = domain
+    gripper = scene_from_records(with_properties(nodes, "gripper", payload=2.5, carry_speed=3.0), rels).gripper
+    assert (gripper.payload, gripper.carry_speed) == (2.5, 3.0)
+    assert (gripper.grip_force, gripper.firm_grip_force, gripper.slow_carry_speed) == (5.0, 15.0, 0.1)
 
 
 def test_obstacles_need_a_size_and_unknown_types_are_left_out_with_a_reason(domain):

@@ -71,7 +71,9 @@ def test_entity_int_coordinates_are_doubles(validator, domain):
 @pytest.mark.parametrize(
     "prop, value",
     [("position_x", "left"), ("position_z", True), ("size_x", 0.0), ("size_y", -0.04), ("size_z", "big"),
-     ("mass", 0.0), ("mass", -1.0), ("friction", -0.1), ("colour", 3)],
+     ("mass", 0.0), ("mass", -1.0), ("friction", -0.1), ("friction", 0.0), ("friction", 5.01), ("colour", 3),
+     ("payload", 0.0), ("payload", -1.0), ("grip_force", 0.0), ("firm_grip_force", -5.0), ("carry_speed", 0.0),
+     ("slow_carry_speed", -0.1)],
 )
 def test_entity_bad_geometry(validator, domain, find, prop, value):
     node = block(**{prop: value})
@@ -80,6 +82,13 @@ def test_entity_bad_geometry(validator, domain, find, prop, value):
     hits = find(report, focus=node.uuid, shape="EntityShape", path=prop)
     assert hits, report.violations
     assert all(v.severity == "Violation" for v in hits)
+
+
+def test_entity_physical_properties_at_their_bounds_conform(validator, domain):
+    node = block(friction=5.0, payload=0.001, grip_force=5.0, firm_grip_force=15.0, carry_speed=3.0,
+                 slow_carry_speed=0.1)
+    report = check(validator, domain, new_entity(domain, node))
+    assert report.conforms, report.violations
 
 
 def test_entity_needs_a_type(validator, domain, find):

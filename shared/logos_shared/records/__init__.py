@@ -18,6 +18,7 @@ from logos_shared.records._props import InvalidRecord
 from logos_shared.records.entities import (
     ConceptView,
     EntityView,
+    Ratings,
     Taxonomy,
     concept_records,
     concepts,
@@ -55,7 +56,7 @@ from logos_shared.records.plans import (
 from logos_shared.records.schemas import domain_model, domain_uuids, model_change, schema_of, schema_records
 
 __all__ = [
-    "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "StoredPlan", "StoredStep", "Taxonomy",
+    "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "Ratings", "StoredPlan", "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
     "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "plan_header",
     "plan_headers", "plan_node", "step_node", "schema_of", "scope_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",

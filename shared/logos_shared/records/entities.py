@@ -72,6 +72,21 @@ class ConceptView(msgspec.Struct, frozen=True):
     scope: str = ""
 
 
+RATINGS = ("grip_force", "firm_grip_force", "payload", "carry_speed", "slow_carry_speed")
+"""The properties of a gripper's ratings, as the graph names them (see `Ratings`)."""
+
+
+class Ratings(msgspec.Struct, frozen=True):
+    """A gripper's ratings, each None when the graph does not give it: the finger force of a normal
+    and of a firm grasp (newtons), the payload (kilograms), the speeds of a normal and a slow carry (m/s)."""
+
+    grip_force: float | None = None
+    firm_grip_force: float | None = None
+    payload: float | None = None
+    carry_speed: float | None = None
+    slow_carry_speed: float | None = None
+
+
 class EntityView(msgspec.Struct, frozen=True):
     """An Entity node with its type, its ancestry and its typed geometry."""
 
@@ -87,6 +102,8 @@ class EntityView(msgspec.Struct, frozen=True):
     mass: float | None = None
     friction: float | None = None
     """The sliding friction coefficient."""
+    ratings: Ratings | None = None
+    """A gripper's ratings (absent: none given)."""
     description: str = ""
     synonyms: tuple[str, ...] = ()
     scope: str = ""
@@ -105,6 +122,11 @@ def _axes(props: Props, stem: str) -> Axes:
     return (x, y, z)
 
 
+def _ratings(props: Props) -> Ratings | None:
+    values = {name: props.optional_number(name) for name in RATINGS}
+    return Ratings(**values) if any(v is not None for v in values.values()) else None
+
+
 def entity_view(node: NodeRecord, taxonomy: Taxonomy) -> EntityView:
     """The typed view of an Entity node; raises `InvalidRecord` naming a property of the wrong kind."""
     props = Props(node)
@@ -118,6 +140,7 @@ def entity_view(node: NodeRecord, taxonomy: Taxonomy) -> EntityView:
         colour=props.optional_text("colour"),
         mass=props.optional_number("mass"),
         friction=props.optional_number("friction"),
+        ratings=_ratings(props),
         description=props.text("description", ""),
         synonyms=props.texts("synonyms"),
         scope=props.text("scope", ""),
@@ -158,6 +181,8 @@ def entity_records(view: EntityView, concept_uuids: Mapping[str, str]) -> tuple[
     for stem, axes in (("position", view.position), ("size", view.size)):
         put(props, **{f"{stem}_{a}": v for a, v in zip(AXES, axes)})
     put(props, colour=view.colour, mass=view.mass, friction=view.friction)
+    if view.ratings is not None:
+        put(props, **msgspec.structs.asdict(view.ratings))
     node = NodeRecord(view.uuid, (ENTITY,), _common(props, view))
     if view.kind is None:
         return node, ()

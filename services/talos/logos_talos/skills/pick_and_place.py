@@ -10,7 +10,8 @@ import mujoco
 import numpy as np
 
 from logos_shared.facts import Fact
-from logos_shared.world import ELSEWHERE, HOME, Collision, GraspFailed, InvalidStep, ObjectDropped, Step, Unreachable
+from logos_shared.world import (ELSEWHERE, HOME, Collision, GraspFailed, InvalidStep, ObjectDropped, Overloaded, Slipped,
+                                Step, Unreachable)
 from logos_talos.controllers import DROP_DISTANCE, Guard, Runner, StepFailed, vec3
 from logos_talos.model import PAD_HALF
 from logos_talos.sensing import ARM_AT_TOLERANCE, RESTING_TOLERANCE, Contacts, Layout, Percept, held_blocks, observe
@@ -49,8 +50,11 @@ def _held(layout: Layout, data: mujoco.MjData) -> list[str]:
 
 def _require_reach(layout: Layout, target: str, *points: np.ndarray) -> None:
     for p in points:
-        if not layout.in_reach(p):
-            raise StepFailed(Unreachable(target, vec3(p), layout.limits))
+        beyond = layout.beyond_reach(p)
+        if beyond is not None:
+            axis, bound, limit = beyond
+            raise StepFailed(Unreachable(target, vec3(p), layout.limits, joint=layout.names.joints[axis],
+                                         bound=bound, limit=limit))
 
 
 @SKILLS.skill("MoveToPreGrasp", params=("Gripper", "Place", "Block"), budget=8.0, senses=("arm_at",))
@@ -68,6 +72,7 @@ def move_to_pregrasp(run: Runner, step: Step) -> None:
     pre = np.array([grasp[0], grasp[1], pre_z])
     _require_reach(lay, block, pre, grasp)
     d.ctrl[lay.finger_ctrl] = run.g.finger_open
+    d.ctrl[lay.squeeze_ctrl] = 0.0
     run.guard(Guard())
     tool = lay.tool(d)
     if tool[2] < pre_z:  # rise first: from beside a block or a tower, a slanted path would sweep it
@@ -81,9 +86,8 @@ def move_to_pregrasp(run: Runner, step: Step) -> None:
         raise StepFailed(Collision(block, float(d.time), vec3(lay.block_pos(d, block))))
 
 
-@SKILLS.skill("Grasp", params=("Gripper", "Block", "Surface"), budget=5.0, senses=("holding", "gripper_empty", "on"))
-def grasp(run: Runner, step: Step) -> None:
-    """Close the fingers on the block between them and lift it off its support (the table, or a block)."""
+def _grasp(run: Runner, step: Step, force: float) -> None:
+    """Close the fingers with ``force`` newtons each on the block between them and lift it off its support."""
     lay, d = run.layout, run.data
     _, block, surface = step.args
     info = lay.blocks[block]
@@ -94,7 +98,7 @@ def grasp(run: Runner, step: Step) -> None:
     surface_e = lay.entity[surface]
     allowed = {_pair(lay.gripper, info.entity), _pair(info.entity, surface_e)}
     run.guard(Guard(allowed=allowed))
-    run.fingers(close=True, duration=FINGER_CLOSE_TIME)
+    run.fingers(close=True, duration=FINGER_CLOSE_TIME, force=force)
     contacts = Contacts(lay, d)
     left = contacts.touching(lay.pads[0], info.geom)
     right = contacts.touching(lay.pads[1], info.geom)
@@ -110,21 +114,45 @@ def grasp(run: Runner, step: Step) -> None:
     tool = lay.tool(d)
     lift = np.array([tool[0], tool[1], max(tool[2] + 0.05, lay.table_top + run.g.carry_height)])
     _require_reach(lay, block, lift)
-    run.guard(Guard(allowed=allowed))  # the block is not yet "held": its slip is checked below
-    run.move(lift, speed=run.g.max_speed / 2)
-    run.wait(0.1)
+    # From here the block is carried: the monitors watch its slip in the fingers and the lift's load.
+    run.guard(Guard(allowed=allowed, held=block))
+    try:
+        run.move(lift, speed=run.g.max_speed / 2)
+        run.wait(0.1)
+    except StepFailed as exc:
+        if isinstance(exc.failure, (Slipped, Overloaded)):
+            _let_go(run, block)
+        raise
     slip = lay.block_pos(d, block) - lay.tool(d) - offset
     if np.linalg.norm(slip) > DROP_DISTANCE or block not in _held(lay, d):
-        # Let go of a slipping block, so the step ends in a defined state.
-        failure = GraspFailed(f"{block} slipped: not lifted with the gripper (slip {np.linalg.norm(slip):.3f} m)")
-        run.guard(Guard(allowed={_pair(lay.gripper, info.entity)}))
-        run.fingers(close=False, duration=FINGER_OPEN_TIME)
-        t_open = float(d.time)
-        run.wait(RELEASE_SETTLE_TIME, until=lambda: d.time - t_open > 0.2 and lay.block_speed(d, block) < 0.005)
+        failure = GraspFailed(f"{block} not lifted with the gripper (slip {np.linalg.norm(slip):.3f} m)")
+        _let_go(run, block)
         raise StepFailed(failure)
 
 
-def _move_to_place(run: Runner, step: Step, via_waypoint: bool) -> None:
+def _let_go(run: Runner, block: str) -> None:
+    """Open the fingers on a block that is not held as it should be, so the step ends in a defined state."""
+    lay, d = run.layout, run.data
+    run.guard(Guard(allowed={_pair(lay.gripper, lay.blocks[block].entity)}))
+    run.fingers(close=False, duration=FINGER_OPEN_TIME)
+    t_open = float(d.time)
+    run.wait(RELEASE_SETTLE_TIME, until=lambda: d.time - t_open > 0.2 and lay.block_speed(d, block) < 0.005)
+
+
+@SKILLS.skill("Grasp", params=("Gripper", "Block", "Surface"), budget=5.0, senses=("holding", "gripper_empty", "on"))
+def grasp(run: Runner, step: Step) -> None:
+    """Close the fingers with the normal grip force on the block between them and lift it off its support."""
+    _grasp(run, step, run.g.grip_force)
+
+
+@SKILLS.skill("GraspFirmly", params=("Gripper", "Block", "Surface"), budget=5.0,
+              senses=("holding", "gripper_empty", "on"))
+def grasp_firmly(run: Runner, step: Step) -> None:
+    """Close the fingers with the firm grip force (the fingers' rating) and lift the block off its support."""
+    _grasp(run, step, run.g.firm_grip_force)
+
+
+def _move_to_place(run: Runner, step: Step, via_waypoint: bool, speed: float) -> None:
     lay, d = run.layout, run.data
     _, block, _, bin_name = step.args
     if block not in _held(lay, d):
@@ -138,7 +166,7 @@ def _move_to_place(run: Runner, step: Step, via_waypoint: bool) -> None:
     _require_reach(lay, bin_name, *points)
     run.guard(Guard(held=block))
     for p in points:
-        run.move(p)
+        run.move(p, speed=speed)
 
 
 SKILLS.skill("Unstack", params=("Gripper", "Block", "Block"), budget=5.0,
@@ -147,15 +175,22 @@ SKILLS.skill("Unstack", params=("Gripper", "Block", "Block"), budget=5.0,
 
 @SKILLS.skill("MoveToPlace", params=("Gripper", "Block", "Place", "Bin"), budget=8.0, senses=("arm_at", "holding"))
 def move_to_place(run: Runner, step: Step) -> None:
-    """Carry the held block straight to above a bin."""
-    _move_to_place(run, step, via_waypoint=False)
+    """Carry the held block straight to above a bin at the normal carry speed."""
+    _move_to_place(run, step, via_waypoint=False, speed=run.g.carry_speed)
+
+
+@SKILLS.skill("MoveToPlaceSlowly", params=("Gripper", "Block", "Place", "Bin"), budget=14.0,
+              senses=("arm_at", "holding"))
+def move_to_place_slowly(run: Runner, step: Step) -> None:
+    """Carry the held block straight to above a bin at the slow carry speed (gentle on a heavy load)."""
+    _move_to_place(run, step, via_waypoint=False, speed=run.g.slow_carry_speed)
 
 
 @SKILLS.skill("MoveToPlaceViaWaypoint", params=("Gripper", "Block", "Place", "Bin"), budget=10.0,
               senses=("arm_at", "holding"))
 def move_to_place_via_waypoint(run: Runner, step: Step) -> None:
     """Carry the held block to above a bin over a high waypoint."""
-    _move_to_place(run, step, via_waypoint=True)
+    _move_to_place(run, step, via_waypoint=True, speed=run.g.carry_speed)
 
 
 @SKILLS.skill("Release", params=("Gripper", "Block", "Bin"), budget=6.0, senses=("in", "gripper_empty", "holding"))
