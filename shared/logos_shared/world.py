@@ -264,6 +264,10 @@ class Failure(msgspec.Struct, frozen=True, tag_field="kind"):
         fields = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.__struct_fields__)
         return f"{type(self).__name__}({fields})"
 
+    def explain(self) -> str:
+        """What happened, with its numbers, as the rest of a sentence about the step ("... failed: ...")."""
+        return f"failed: {self.describe()}"
+
 
 class Collision(Failure, tag="collision"):
     with_body: str
@@ -298,6 +302,12 @@ class Unreachable(Failure, tag="unreachable"):
         axis = "xyz".index(self.joint[-1]) if self.joint else 0
         return abs(self.position[axis] - self.limit) if self.joint else 0.0
 
+    def explain(self) -> str:
+        if not self.joint:
+            return super().explain()
+        return (f"could not reach {self.target}: {self.excess * 1000:.0f} mm past the {self.bound} of joint "
+                f"{self.joint} ({self.limit:.3f} m)")
+
 
 class Slipped(Failure, tag="slipped"):
     """The held body moved relative to the fingers by more than ``tolerance`` while both pads held it."""
@@ -311,6 +321,11 @@ class Slipped(Failure, tag="slipped"):
     into_step_s: float
     #: tool speed at that moment, m/s.
     tool_speed: float
+
+    def explain(self) -> str:
+        return (f"slipped: {self.body} moved {self.distance * 1000:.1f} mm in the fingers (tolerance "
+                f"{self.tolerance * 1000:.0f} mm), {self.into_step_s:.2f} s into the step at a tool speed of "
+                f"{self.tool_speed:.2f} m/s")
 
 
 class Overloaded(Failure, tag="overloaded"):
@@ -328,6 +343,10 @@ class Overloaded(Failure, tag="overloaded"):
     def excess(self) -> float:
         """By how much the force passed the limit, newtons."""
         return self.force - self.limit
+
+    def explain(self) -> str:
+        return (f"overloaded {self.actuator}: {self.force:.2f} N against the {self.rating} rating's "
+                f"{self.limit:.2f} N ({self.excess:.2f} N over)")
 
 
 class StepTimeout(Failure, tag="timeout"):

@@ -217,7 +217,9 @@ def cmd_why(args, out: Output) -> int:
         from logos_apollo.language import render
 
         sentences = [line for answer in answers for line in render(bus, reply.plan, answer)]
-    out.data({"plan": reply.plan, "answers": answers, "sentences": sentences})
+        instead_of = reply.instead_of if args.step is not None and args.before is None else ()
+        sentences += [f"It is there instead of {r}." for r in instead_of]
+    out.data({"plan": reply.plan, "answers": answers, "sentences": sentences, "instead_of": instead_of})
     for line in sentences:
         out.say(line)
     return EXIT_OK

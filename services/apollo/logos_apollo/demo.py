@@ -18,6 +18,7 @@ from logos_shared.errors import LogosError
 from logos_shared.graph import GraphChange
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import sophia, talos
+from logos_shared.scene_variants import variant, with_variant
 from logos_shared.topology import service
 from logos_shared.world import Step
 
@@ -46,6 +47,8 @@ class Scenario:
     """A formal goal achieved first, through the physics (the start the scenario needs: a tower to take apart)."""
     expect: str = ""
     """Formal facts talos's observation must show at the end, beside sophia's "achieved"."""
+    variant: str = ""
+    """A physical variant of the domain's scene (its ``scene_variants.toml``) written into the HCG first."""
 
 
 REACHED_RED_BLOCK = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
@@ -68,6 +71,15 @@ SCENARIOS = {
         Scenario("fill-bin", "every block into the bin, side by side", "put all the blocks in the bin",
                  "in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)",
                  expect="in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)"),
+        Scenario("heavy", "a heavy block slips in the fast carry in rehearsal; the slow carry holds it",
+                 "put the red block in the bin", "in(red_block, target_bin)", variant="heavy",
+                 expect="in(red_block, target_bin)"),
+        Scenario("too-heavy", "a block above the gripper's payload rating: the lift overloads in rehearsal",
+                 "put the red block in the bin", "in(red_block, target_bin)", variant="too-heavy",
+                 expect_achieved=False),
+        Scenario("slippery", "a low-friction block slips out of the normal grasp in rehearsal; the firm grasp holds it",
+                 "put the red block in the bin", "in(red_block, target_bin)", variant="slippery",
+                 expect="in(red_block, target_bin)"),
         Scenario("impossible", "a goal no process can cause", "put the table in the bin",
                  "in(table, target_bin)", expect_achieved=False),
         Scenario("service-down", "talos stops mid-plan, then comes back", "put the red block in the bin",
@@ -102,6 +114,8 @@ class Demo:
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
         self._set_obstacle(bus, scenario.name == "obstacle", loaded.change)
+        if scenario.variant:
+            self._set_variant(bus, scenario, loaded.change)
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 
@@ -119,6 +133,17 @@ class Demo:
         reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="demo: obstacle"), timeout=30)
         if isinstance(reply, hcg.Rejected):
             raise LogosError(f"the obstacle change was rejected: {reply.violations[0].message}")
+
+    def _set_variant(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
+        """Write the scenario's physical properties over the default scene's (the load put those back)."""
+        changes = variant(scenario.variant, scenario.domain)
+        nodes = with_variant(domain.upsert_nodes, changes)
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(upsert_nodes=nodes),
+                                                reason=f"demo: {scenario.variant} scene"), timeout=30)
+        if isinstance(reply, hcg.Rejected):
+            raise LogosError(f"the {scenario.variant} scene was rejected: {reply.violations[0].message}")
+        for name, props in changes.items():
+            self.out.say(f"{name.replace('_', ' ')}: " + ", ".join(f"{k} {v:g}" for k, v in props.items()))
 
     def goal_for(self, bus: Bus, scenario: Scenario) -> Goal:
         if self.use_language and bus.alive("hermes"):
@@ -207,6 +232,10 @@ class Demo:
             text += "\n    observed: " + ", ".join(map(str, event.facts))
         if event.stage == "state" and event.facts:
             text += ": " + ", ".join(map(str, event.facts))
+        if event.stage == "imagined" and event.measured is not None:
+            text += f"\n    {event.measured.explain()}"
+        if event.stage == "failed" and event.ruled_out:
+            text += "".join(f"\n    ruled out: {r}" for r in event.ruled_out)
         self.out.say(f"[{colour}]{event.stage:>10}[/] {text}")
 
     def _after_talos_restart(self, bus: Bus, goal: Goal, outcome: str) -> bool:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -18,10 +18,10 @@ from logos_shared.domain import DomainModel, Goal
 from logos_shared.errors import LogosError
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange
-from logos_shared.messages.sophia import Progress
+from logos_shared.messages.sophia import Progress, RuledOut
 from logos_shared import records
 from logos_shared.plans import GOAL, INIT, Plan, PlanStep
-from logos_shared.records import PlanHeader, StoredStep
+from logos_shared.records import PlanHeader, StoredPlan, StoredStep
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
 from logos_sophia.planning import PlanFound, PlanningModelError, Unsolvable, solve
 
@@ -61,6 +61,8 @@ class GoalRecord:
     status: str = "received"
     attempts: list[Attempt] = field(default_factory=list)
     detail: str = ""
+    ruled_out: list[RuledOut] = field(default_factory=list)
+    """The steps rehearsals ruled out, with their typed failures."""
 
 
 def apply_step(facts: frozenset[Fact], step: PlanStep) -> frozenset[Fact]:
@@ -97,6 +99,27 @@ def backward_chain(plan: Plan) -> list[str]:
     return lines
 
 
+def instead_of(plan: StoredPlan, index: int, earlier: Iterable[StoredPlan]) -> tuple[RuledOut, ...]:
+    """The steps of ``earlier`` plans for the same goal that failed in rehearsal with the same effects
+    as step ``index`` of ``plan`` (the alternatives the rehearsal ruled out in its favour), oldest first.
+
+    A rehearsal failure leaves its plan failed with no step done: the rehearsal ran before anything did.
+    """
+    target = plan.steps[index].step
+    out: list[RuledOut] = []
+    for other in earlier:
+        if (other.header.plan_id == plan.header.plan_id or other.header.goal_id != plan.header.goal_id
+                or not plan.header.goal_id or other.header.status != "failed"
+                or any(s.status in ("done", "running") for s in other.steps)):
+            continue
+        for s in other.steps:
+            if (s.status == "failed" and s.failure is not None and s.step.signature != target.signature
+                    and set(s.step.causes) == set(target.causes)):
+                out.append(RuledOut(other.header.plan_id, s.step.index, s.step.signature, s.failure))
+    return tuple(sorted(out, key=lambda r: next(
+        (o.header.created_at for o in earlier if o.header.plan_id == r.plan_id), "")))
+
+
 class GoalRunner:
     """Achieves one goal: every stage is published as a `Progress` event and recorded in the HCG."""
 
@@ -124,7 +147,8 @@ class GoalRunner:
         """Plan, rehearse and (if `execute`) carry out the goal, replanning as needed."""
         goal = record.goal
         self._say(record, "received", f"goal {', '.join(map(str, goal.facts))}")
-        excluded: list[str] = []
+        excluded: list[tuple[str, tuple[str, ...]]] = []
+        """Ground actions the rehearsal ruled out, as (schema, args)."""
         try:
             model, uuids, _ = self.sync_state()
             self._say(record, "state", "current state read from the HCG", facts=model.facts)
@@ -158,10 +182,12 @@ class GoalRunner:
                     failure = rollout.outcomes[idx].failure
                     why = failure.describe() if failure is not None else "failed"
                     attempt.outcome = f"rehearsal of {plan.steps[idx].signature} failed: {why}"
-                    self._record_failure(plan_id, header, plan, idx, why)
-                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why,
+                    self._record_failure(plan_id, header, plan, idx, failure, why)
+                    if failure is not None:
+                        record.ruled_out.append(RuledOut(plan_id, idx, plan.steps[idx].signature, failure))
+                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why, measured=failure,
                               duration_s=imagine_s, **_about(plan.steps[idx]))
-                    excluded.append(plan.steps[idx].signature)
+                    excluded.append((plan.steps[idx].schema, plan.steps[idx].args))
                     self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
                     continue
                 self._say(record, "rehearsed", f"rehearsal succeeded ({len(rollout.outcomes)} steps)",
@@ -191,8 +217,8 @@ class GoalRunner:
         header = msgspec.structs.replace(header, status=status, description=description or header.description)
         return records.status_change(header, steps)
 
-    def _record_failure(self, plan_id, header, plan, idx, why) -> None:
-        failed = StoredStep(plan.steps[idx], "failed", f"imagined failure: {why}")
+    def _record_failure(self, plan_id, header, plan, idx, failure, why) -> None:
+        failed = StoredStep(plan.steps[idx], "failed", f"imagined failure: {why}", failure)
         self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
     def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
@@ -219,11 +245,12 @@ class GoalRunner:
             model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
             status = "done" if outcome.success else "failed"
             why = "" if outcome.success else f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
-            self.graph.commit(self._status(header, "running", StoredStep(step, status, why)),
+            self.graph.commit(self._status(header, "running", StoredStep(step, status, why, outcome.failure)),
                               f"step {step.index} {status}")
             attempt.running = None
             self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, **_about(step),
                       facts=tuple(sorted(observed)), failure=outcome.failure.describe() if outcome.failure else "",
+                      measured=outcome.failure,
                       duration_s=execute_s, commit_s=time.perf_counter() - started)
             expected = apply_step(expected, step)
             if not outcome.success or observed != expected:
@@ -262,7 +289,7 @@ class GoalRunner:
             if attempt.outcome in ("planned", "running"):
                 attempt.outcome = "abandoned"
         self._mark_abandoned(record)
-        self._say(record, "failed", why)
+        self._say(record, "failed", why, ruled_out=tuple(record.ruled_out))
         return record
 
     def _mark_abandoned(self, record: GoalRecord) -> None:

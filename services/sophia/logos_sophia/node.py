@@ -22,7 +22,7 @@ from logos_shared.records import PlanHeader
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
 from logos_sophia import recovery
 from logos_sophia.goals import GoalQueue
-from logos_sophia.loop import GoalRecord, GoalRunner
+from logos_sophia.loop import GoalRecord, GoalRunner, instead_of
 from logos_sophia import pddl_import
 from logos_sophia.planning import (
     LimitReached,
@@ -284,7 +284,22 @@ class SophiaNode(Node):
     def explain_step(self, req: msg.ExplainStep) -> msg.ExplanationReply:
         plan = self._plan(req.plan_id)
         self._check_step(plan, req.step)
-        return msg.ExplanationReply(plan=plan, answer=explain_step(plan, req.step))
+        return msg.ExplanationReply(plan=plan, answer=explain_step(plan, req.step),
+                                    instead_of=self._instead_of(req.plan_id, req.step))
+
+    def _stored(self, plan_id: str) -> records.StoredPlan:
+        reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
+        return records.stored_plan(plan_id, reply.nodes, reply.rels)
+
+    def _instead_of(self, plan_id: str, index: int) -> tuple[msg.RuledOut, ...]:
+        """The steps earlier rehearsals for the plan's goal ruled out in favour of this one."""
+        stored = self._stored(plan_id)
+        if not stored.header.goal_id or index >= len(stored.steps):
+            return ()
+        headers = records.plan_headers(self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes)
+        earlier = [self._stored(h.plan_id) for h in headers
+                   if h.goal_id == stored.header.goal_id and h.plan_id != plan_id and h.status == "failed"]
+        return instead_of(stored, index, earlier)
 
     def explain_order(self, req: msg.ExplainOrder) -> msg.ExplanationReply:
         plan = self._plan(req.plan_id)

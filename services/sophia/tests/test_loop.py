@@ -14,10 +14,14 @@ from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange
 from logos_shared.messages.sophia import Progress
 from logos_shared.ontology import default_domain_path, load_domain
-from logos_shared.world import Collision, ObservedState, RolloutResult, Step, StepOutcome
-from logos_sophia.loop import GoalRecord, GoalRunner
+from logos_shared.world import (Collision, Failure, ObservedState, Overloaded, RolloutResult, Slipped, Step,
+                                StepOutcome)
+from logos_sophia.loop import GoalRecord, GoalRunner, instead_of
 
 GOAL = Goal(facts=(Fact("in", ("red_block", "target_bin")),))
+COLLISION = Collision(with_body="pillar", at_time=0.0, position=(0.0, 0.0, 0.0))
+SLIP = Slipped(body="red_block", distance=0.0184, tolerance=0.005, at_time=5.24, into_step_s=0.16, tool_speed=1.2)
+OVERLOAD = Overloaded(actuator="gripper_az", rating="payload", limit=9.81, force=9.92, at_time=3.72)
 
 
 class Graph:
@@ -39,10 +43,11 @@ class Graph:
 class World:
     """Steps apply their schema's effects to a set of facts; rehearsals of ``fails`` collide."""
 
-    def __init__(self, model: DomainModel, fails: str = "") -> None:
+    def __init__(self, model: DomainModel, fails: str | tuple[str, ...] = "", failure: Failure = COLLISION) -> None:
         self.schemas = {s.name: s for s in model.schemas}
         self.facts = frozenset(model.facts)
-        self.fails = fails
+        self.fails = (fails,) if isinstance(fails, str) else fails
+        self.failure = failure
 
     def _state(self, facts) -> ObservedState:
         return ObservedState(time=0.0, facts=tuple(sorted(facts)), poses={}, gripper_opening=0.0, contacts=(),
@@ -59,9 +64,8 @@ class World:
     def simulate(self, steps, rollout_id: str) -> RolloutResult:
         facts, outcomes = self.facts, []
         for i, step in enumerate(steps):
-            if step.schema == self.fails:
-                failure = Collision(with_body="pillar", at_time=0.0, position=(0.0, 0.0, 0.0))
-                outcomes.append(StepOutcome(step, False, failure, self._state(facts), 0.0))
+            if step.schema in self.fails:
+                outcomes.append(StepOutcome(step, False, self.failure, self._state(facts), 0.0))
                 return RolloutResult(tuple(outcomes), False, i, rollout_id)
             facts = self._apply(facts, step)
             outcomes.append(StepOutcome(step, True, None, self._state(facts), 0.0))
@@ -72,11 +76,12 @@ class World:
         return StepOutcome(step, True, None, self._state(self.facts), 0.0)
 
 
-def run(execute: bool, fails: str = "") -> tuple[GoalRecord, list[Progress], Graph]:
+def run(execute: bool, fails: str | tuple[str, ...] = "", failure: Failure = COLLISION
+        ) -> tuple[GoalRecord, list[Progress], Graph]:
     graph = Graph()
     events: list[Progress] = []
     record = GoalRecord("goal-1", GOAL)
-    GoalRunner(graph, World(graph.model, fails), events.append).run(record, execute=execute)
+    GoalRunner(graph, World(graph.model, fails, failure), events.append).run(record, execute=execute)
     return record, events, graph
 
 
@@ -110,3 +115,42 @@ def test_a_failed_rehearsal_names_the_step_by_its_typed_fields(fails):
     assert (failed.schema, failed.args) == (imagined[0].schema, imagined[0].args)
     assert record.status == "rehearsed"  # replanned over the waypoint, and that rehearsal succeeded
     assert [e.stage for e in events].count("rehearsed") == 1
+
+
+def stored_plans(graph: Graph) -> list[records.StoredPlan]:
+    """Every plan as the commits left it (each node's last version, their relationships)."""
+    nodes: dict[str, object] = {}
+    rels = []
+    for change in graph.commits:
+        nodes.update({n.uuid: n for n in change.upsert_nodes})
+        rels += change.upsert_rels
+    return [records.stored_plan(n.uuid, nodes.values(), rels) for n in nodes.values() if "Plan" in n.labels]
+
+
+def test_a_slip_in_the_fast_carry_is_recorded_with_its_numbers_and_the_slow_carry_replaces_it():
+    record, events, graph = run(execute=False, fails="MoveToPlace", failure=SLIP)
+    assert record.status == "rehearsed"
+    assert [e.measured for e in events if e.stage == "imagined"] == [SLIP]
+    final = record.attempts[-1].plan
+    assert "MoveToPlaceSlowly" in [s.schema for s in final.steps]  # the cheapest variant left (1.3 < 1.5)
+    plans = {p.header.plan_id: p for p in stored_plans(graph)}
+    failed = plans[record.attempts[0].plan_id]
+    [step] = [s for s in failed.steps if s.status == "failed"]
+    assert step.step.schema == "MoveToPlace" and step.failure == SLIP
+    chosen = plans[record.attempts[-1].plan_id]
+    slow = next(s.step.index for s in chosen.steps if s.step.schema == "MoveToPlaceSlowly")
+    [why] = instead_of(chosen, slow, plans.values())
+    assert (why.plan_id, why.step, why.failure) == (failed.header.plan_id, step.step.index, SLIP)
+    assert "18.4 mm" in str(why) and "MoveToPlace(" in str(why)
+    release = next(s.step.index for s in chosen.steps if s.step.schema == "Release")
+    assert instead_of(chosen, release, plans.values()) == ()  # no alternative of the release failed
+
+
+def test_an_overload_in_every_grasp_is_no_plan_with_the_figures_and_nothing_executed():
+    record, events, _ = run(execute=True, fails=("Grasp", "GraspFirmly"), failure=OVERLOAD)
+    assert record.status == "failed" and record.detail.startswith("no plan")
+    assert not [e for e in events if e.stage in ("executing", "executed")]
+    [failed] = [e for e in events if e.stage == "failed"]
+    assert [r.signature.split("(")[0] for r in failed.ruled_out] == ["Grasp", "GraspFirmly"]
+    assert all(r.failure == OVERLOAD for r in failed.ruled_out)
+    assert "9.92 N" in str(failed.ruled_out[0])

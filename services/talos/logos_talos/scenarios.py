@@ -8,6 +8,7 @@ import functools
 import msgspec
 
 from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.scene_variants import variant, with_variant
 from logos_shared.world import HOME, ObstacleSpec, Pose, SceneSpec, Step
 from logos_talos.scene_from_graph import graph_scene
 
@@ -53,31 +54,14 @@ def with_block(scene: SceneSpec, name: str, **changes) -> SceneSpec:
     return msgspec.structs.replace(scene, blocks=blocks)
 
 
-def with_gripper(scene: SceneSpec, **changes) -> SceneSpec:
-    """The scene with some fields of the gripper changed (carry_speed=, payload=, ...)."""
-    return msgspec.structs.replace(scene, gripper=msgspec.structs.replace(scene.gripper, **changes))
-
-
-HEAVY = {"mass": 0.8, "friction": (1.0, 0.01, 0.0001)}
-"""The red block of the heavy scenario: within the payload rating, near what a normal grasp holds."""
-FAST_GANTRY = {"carry_speed": 3.0, "slow_carry_speed": 0.3}
-"""The gripper of the heavy scenario: a fast carry (its accelerations slip a heavy block) and a slow one."""
-TOO_HEAVY = {"mass": 2.0}
-"""The red block of the too-heavy scenario: twice the gripper's payload rating."""
-SLIPPERY = {"mass": 0.1, "friction": (0.08, 0.01, 0.0001)}
-"""The red block of the slippery scenario: the normal grip force cannot hold its weight, the firm one can."""
-
-
-def heavy_scene() -> SceneSpec:
-    return with_gripper(with_block(default_scene(), "red_block", **HEAVY), **FAST_GANTRY)
-
-
-def too_heavy_scene() -> SceneSpec:
-    return with_block(default_scene(), "red_block", **TOO_HEAVY)
-
-
-def slippery_scene() -> SceneSpec:
-    return with_block(default_scene(), "red_block", **SLIPPERY)
+@functools.lru_cache(maxsize=8)
+def variant_scene(name: str, domain: str = "pick_and_place") -> SceneSpec:
+    """A physical variant of a domain's default scene (``scene_variants.toml``: heavy, too-heavy, slippery),
+    built from the changed entities as talos builds the HCG's."""
+    change = load_domain(default_domain_path(domain))
+    changed = {n.uuid: n for n in with_variant(change.upsert_nodes, variant(name, domain))}
+    nodes = [changed.get(n.uuid, n) for n in change.upsert_nodes]
+    return msgspec.structs.replace(graph_scene(nodes, change.upsert_rels).scene, domain=domain)
 
 
 def wall_scene(height: float = 0.25) -> SceneSpec:

@@ -20,8 +20,7 @@ from logos_shared.world import (
     Unreachable,
 )
 from logos_talos.controllers import SLIP_TOLERANCE
-from logos_talos.scenarios import (default_scene, heavy_scene, pick_and_place, slippery_scene, too_heavy_scene,
-                                   wall_scene, with_block)
+from logos_talos.scenarios import default_scene, pick_and_place, variant_scene, wall_scene, with_block
 from logos_talos.world import World
 
 
@@ -44,7 +43,7 @@ def test_a_wall_makes_the_direct_transfer_collide_but_not_the_waypoint():
 
 
 def test_a_slippery_block_slips_out_of_a_normal_grasp_and_is_held_by_a_firm_one():
-    world = World(slippery_scene())
+    world = World(variant_scene("slippery"))
     start = world.snapshot()
     normal = world.simulate(pick_and_place())
     assert not normal.success and normal.first_failure_index == 1
@@ -60,7 +59,7 @@ def test_a_slippery_block_slips_out_of_a_normal_grasp_and_is_held_by_a_firm_one(
 
 
 def test_a_heavy_block_slips_in_a_fast_carry_and_not_in_a_slow_one():
-    world = World(heavy_scene())
+    world = World(variant_scene("heavy"))
     fast = world.simulate(pick_and_place())
     assert not fast.success and fast.first_failure_index == 2
     slip = fast.outcomes[2].failure
@@ -74,7 +73,7 @@ def test_a_heavy_block_slips_in_a_fast_carry_and_not_in_a_slow_one():
 
 @pytest.mark.parametrize("grasp", ["Grasp", "GraspFirmly"])
 def test_a_block_above_the_payload_rating_overloads_the_lift_in_either_grasp(grasp):
-    world = World(too_heavy_scene())
+    world = World(variant_scene("too-heavy"))
     result = world.simulate(pick_and_place(grasp=grasp))
     assert not result.success and result.first_failure_index == 1
     failure = result.outcomes[1].failure

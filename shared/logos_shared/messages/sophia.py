@@ -11,6 +11,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import ValidationReport
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
 from logos_shared.plans import Explanation, Plan
+from logos_shared.world import AnyFailure
 
 SERVICE = "sophia"
 
@@ -103,9 +104,24 @@ class ExplainOrder(Message, tag="explain_order"):
     after: Annotated[int, msgspec.Meta(ge=0)]
 
 
+class RuledOut(msgspec.Struct, frozen=True):
+    """A step that failed in an earlier rehearsal for the same goal, and how (as the HCG records it)."""
+
+    plan_id: str
+    step: int
+    signature: str
+    failure: AnyFailure
+
+    def __str__(self) -> str:
+        return f"{self.signature} {self.failure.explain()} in rehearsal (plan {self.plan_id[:8]}, step {self.step})"
+
+
 class ExplanationReply(Message, tag="explanation"):
     plan: Plan
     answer: Explanation
+    instead_of: tuple[RuledOut, ...] = ()
+    """Why this step and not another: the steps with the same effects that failed in earlier rehearsals
+    for the same goal (empty for an order question, or when none failed)."""
 
 
 Stage = Literal[
@@ -131,6 +147,10 @@ class Progress(Message, tag="progress"):
     """The arguments of step ``step``, in the schema's parameter order."""
     facts: tuple[Fact, ...] = ()
     failure: str = ""
+    measured: AnyFailure | None = None
+    """The typed failure of step ``step`` (stages ``imagined`` and ``executed``), with its measured numbers."""
+    ruled_out: tuple[RuledOut, ...] = ()
+    """At stage ``failed``: the steps that rehearsals ruled out for this goal, with their failures."""
     duration_s: float = 0.0
     """Wall time of this stage's own work (planning, the validated commit, the rehearsal, the step)."""
     commit_s: float = 0.0

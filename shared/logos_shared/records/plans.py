@@ -4,7 +4,8 @@
   (the goal it was made for, empty for a plan asked for on its own), ``cost``, ``status``,
   ``created_at`` and ``description`` (what became of it);
 - HAS_STEP to one PlanStep node per step (labels Process, PlanStep; ``name``, ``action``, ``args``,
-  ``index``, ``planned_time``, ``cost``, ``status``, ``description``), with INSTANCE_OF its schema,
+  ``index``, ``planned_time``, ``cost``, ``status``, ``description``, and ``failure``: the typed failure
+  of a step that failed, as JSON of `logos_shared.world.AnyFailure`, with its numbers), with INSTANCE_OF its schema,
   PERFORMED_BY the entity that performs it, and REQUIRES / REQUIRES_NOT / CAUSES / DELETES its
   ground States;
 - PRECEDES between steps: exactly the plan's necessary orderings, transitively reduced.
@@ -28,6 +29,9 @@ from logos_shared.plans import Plan, PlanStep
 from logos_shared.records._props import InvalidRecord, Props, put
 from logos_shared.records.facts import WORLD, fact_of, state_records, state_uuid
 from logos_shared.records.schemas import CONDITIONS, PROCESS
+from logos_shared.world import AnyFailure
+
+_failure_json = msgspec.json.Decoder(AnyFailure)
 
 PLAN = "Plan"
 STEP = "PlanStep"
@@ -81,6 +85,8 @@ class StoredStep(msgspec.Struct, frozen=True):
     step: PlanStep
     status: StepStatus = "planned"
     description: str = ""
+    failure: AnyFailure | None = None
+    """How the step failed, measured (a failed step; None otherwise)."""
 
 
 class StoredPlan(msgspec.Struct, frozen=True):
@@ -104,7 +110,8 @@ def step_node(plan_id: str, stored: StoredStep) -> NodeRecord:
     step = stored.step
     props = {"name": step.signature, "action": step.schema, "args": list(step.args), "index": step.index,
              "planned_time": float(step.index), "cost": float(step.cost), "status": stored.status}
-    put(props, description=stored.description[:500] or None)
+    put(props, description=stored.description[:500] or None,
+        failure=msgspec.json.encode(stored.failure).decode() if stored.failure is not None else None)
     return NodeRecord(step_uuid(plan_id, step.index), (PROCESS, STEP), props)
 
 
@@ -187,7 +194,13 @@ def stored_step(node: NodeRecord, conditions: Mapping[str, tuple[Fact, ...]]) ->
         raise props.fail("status", f"{status!r} is not one of {', '.join(StepStatus.__args__)}")
     step = PlanStep(index=props.integer("index"), schema=props.text("action"), args=props.texts("args"),
                     cost=props.number("cost", 1.0), **conditions)
-    return StoredStep(step, status, props.text("description", ""))
+    failure = None
+    if props.optional_text("failure") is not None:
+        try:
+            failure = _failure_json.decode(props.text("failure"))
+        except msgspec.DecodeError as exc:
+            raise props.fail("failure", f"not a typed failure: {exc}") from exc
+    return StoredStep(step, status, props.text("description", ""), failure)
 
 
 def stored_plan(plan_id: str, nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> StoredPlan:
