@@ -5,7 +5,11 @@ Ceilings measured in the same run, on the same model:
   controllers produced, with no monitoring or control logic: the physics cost of the same motion;
 - idle: raw `mujoco.mj_step` from the initial state with constant controls (nothing moving).
 
-Targets: simulate >= 20x real time, and within 3x of the replay ceiling.
+- without physical sensing: the same `World.simulate` with the slip and overload monitors off (the
+  extra sensing of the imagination that knows physics), on a world of its own.
+
+Targets: simulate >= 20x real time, within 3x of the replay ceiling, and at most 1.5x the time of
+simulate without the physical sensing.
 The three are interleaved repeat by repeat, so they share the machine's load; medians are reported.
 Writes bench-results/talos.json at the repository root.
 
@@ -28,6 +32,12 @@ from logos_talos.scenarios import pick_and_place
 from logos_talos.world import World
 
 PLAN = pick_and_place()
+
+
+def without_physical_sensing() -> World:
+    world = World()
+    world.layout.sense_physics = False
+    return world
 
 
 def simulate_rate(world: World) -> tuple[float, float]:
@@ -73,14 +83,18 @@ def main() -> None:
     args = parser.parse_args()
 
     world = World()
+    plain = without_physical_sensing()
     world.simulate(PLAN)  # warm-up
+    plain.simulate(PLAN)
     controls = record_controls(world)
     scratch = mujoco.MjData(world.model)
     # Interleaved, so that all three see the same load on a shared machine.
-    sim_rates, replay_rates, idle_rates, ratios = [], [], [], []
+    sim_rates, replay_rates, idle_rates, ratios, plain_rates, sensing_ratios = [], [], [], [], [], []
     for _ in range(args.repeats):
         rate, sim_s = simulate_rate(world)
         sim_rates.append(rate)
+        plain_rates.append(simulate_rate(plain)[0])
+        sensing_ratios.append(plain_rates[-1] / rate)
         replay_rates.append(replay_rate(world, scratch, controls))
         idle_rates.append(idle_rate(world, scratch))
         ratios.append(replay_rates[-1] / rate)
@@ -88,6 +102,8 @@ def main() -> None:
     simulate_rtf = statistics.median(sim_rates)
     replay_rtf = statistics.median(replay_rates)
     idle_rtf = statistics.median(idle_rates)
+    plain_rtf = statistics.median(plain_rates)
+    sensing_cost = statistics.median(sensing_ratios)
     result = {
         "benchmark": "talos simulate, four-step pick-and-place",
         "plan": [str(s) for s in PLAN],
@@ -102,8 +118,11 @@ def main() -> None:
         "ceiling_over_simulate": round(replay_rtf / simulate_rtf, 3),
         "ceiling_over_simulate_per_repeat_median": round(statistics.median(ratios), 3),
         "idle_ceiling_over_simulate": round(idle_rtf / simulate_rtf, 3),
-        "targets": {"simulate_rtf_min": 20.0, "ceiling_over_simulate_max": 3.0},
-        "meets_targets": simulate_rtf >= 20.0 and replay_rtf / simulate_rtf <= 3.0,
+        "simulate_without_physical_sensing_rtf_median": round(plain_rtf, 2),
+        "time_with_over_without_physical_sensing_per_repeat_median": round(sensing_cost, 3),
+        "targets": {"simulate_rtf_min": 20.0, "ceiling_over_simulate_max": 3.0,
+                    "with_over_without_physical_sensing_max": 1.5},
+        "meets_targets": simulate_rtf >= 20.0 and replay_rtf / simulate_rtf <= 3.0 and sensing_cost <= 1.5,
         "mujoco": mujoco.__version__,
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {__import__('os').cpu_count()} cpus",
@@ -111,6 +130,7 @@ def main() -> None:
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"simulate:               {simulate_rtf:7.1f}x real time (median of {args.repeats}, {sim_s:.2f} s simulated)")
+    print(f"simulate, no slip/load: {plain_rtf:7.1f}x real time  (with sensing takes {sensing_cost:.2f}x the time)")
     print(f"raw mj_step, replay:    {replay_rtf:7.1f}x real time  (ceiling; ratio {replay_rtf / simulate_rtf:.2f})")
     print(f"raw mj_step, idle:      {idle_rtf:7.1f}x real time  (ratio {idle_rtf / simulate_rtf:.2f})")
     print(f"targets met: {result['meets_targets']}  -> {args.out}")

@@ -140,7 +140,7 @@ class Runner:
                 other = b if a in self._moving else a
                 self.stop()
                 raise StepFailed(Collision(lay.entity_names[other], float(d.time), vec3(contacts.positions[i])))
-        lift = float(d.actuator_force[lay.lift_ctrl])
+        lift = float(d.actuator_force[lay.lift_ctrl]) if lay.sense_physics else 0.0
         if lift > lay.lift_limit:
             self.stop()
             raise StepFailed(Overloaded(lay.model.actuator(lay.lift_ctrl).name, "payload", round(lay.lift_limit, 6),
@@ -159,7 +159,7 @@ class Runner:
                 at, where = self._lost if self._lost is not None else (float(d.time), pos)
                 self.stop()
                 raise StepFailed(ObjectDropped(held, at, vec3(where)))
-            if gripped and moved > SLIP_TOLERANCE:
+            if lay.sense_physics and gripped and moved > SLIP_TOLERANCE:
                 speed = lay.tool_speed(d)
                 self.stop()
                 raise StepFailed(Slipped(held, round(moved, 6), SLIP_TOLERANCE, float(d.time),

@@ -81,6 +81,8 @@ class Layout:
         #: the vertical (lift) actuator, and the force the payload rating allows it, newtons.
         self.lift_ctrl = int(self.arm_ctrl[2])
         self.lift_limit = g.payload * abs(scene.physics.gravity[2])
+        #: whether the monitors watch slip in the fingers and the lift's load (off only to measure their cost).
+        self.sense_physics = True
         self.pads = (model.geom(n.left_pad).id, model.geom(n.right_pad).id)
 
         # Entities: the root bodies (children of the world body), plus the floor for the world body.

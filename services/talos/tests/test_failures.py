@@ -207,3 +207,11 @@ def test_a_jammed_arm_times_out():
     world.data.xfrc_applied[carriage] = 0.0
     again = world.execute(move)
     assert again.success and Fact("arm_at", ("gripper", "blue_block")) in again.observed.facts
+
+
+def test_without_physical_sensing_the_slip_goes_unnoticed():
+    """The switch the benchmark measures the sensing's cost with: off, no slip or overload is reported."""
+    world = World(variant_scene("heavy"))
+    world.layout.sense_physics = False
+    result = world.simulate(pick_and_place())
+    assert not any(isinstance(o.failure, (Slipped, Overloaded)) for o in result.outcomes)
