@@ -93,13 +93,12 @@ def test_heavy_block_slips_in_the_fast_carry_and_the_slow_carry_succeeds(user, b
     assert f"{slip.distance * 1000:.1f} mm" in " ".join(answer["sentences"])
 
 
-def test_too_heavy_block_overloads_in_every_grasp_and_nothing_is_executed(user, bus):
+def test_too_heavy_block_overloads_the_lift_and_nothing_is_executed(user, bus):
     result, goal_id = demo(user, "too-heavy")
     assert result.returncode == 0, result.stdout[-4000:] + result.stderr
-    failures = failed_steps(user, goal_id)
-    assert [a for a, _ in failures] == ["Grasp", "GraspFirmly"]
-    for _, overload in failures:
-        assert isinstance(overload, Overloaded) and overload.force > overload.limit, overload
+    [(action, overload)] = failed_steps(user, goal_id)  # the overload rules out the firm grasp as well
+    assert action == "Grasp" and isinstance(overload, Overloaded), overload
+    assert overload.force > overload.limit == pytest.approx(9.81)
     events = [json.loads(line) for line in result.stdout.splitlines() if line.startswith("{") and '"stage"' in line]
     failed = [e for e in events if e.get("stage") == "failed"]
     assert failed and failed[-1]["message"].startswith("no plan")

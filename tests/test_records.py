@@ -13,6 +13,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.plans import Ordering, Plan, PlanStep
+from logos_shared.world import Slipped
 from logos_shared.records import (
     ConceptView,
     EntityView,
@@ -256,6 +257,11 @@ def test_a_plan_round_trips_through_its_records():
     again = records.stored_plan(plan_id, nodes.values(), change.upsert_rels)
     assert again.header == failed and again.steps[1] == StoredStep(STEPS[1], "failed", "no reply")
     assert records.plan_headers(list(nodes.values())) == (failed,)
+    # a step's typed failure round-trips with its numbers
+    slip = Slipped(body="a", distance=0.0184, tolerance=0.005, at_time=5.24, into_step_s=0.16, tool_speed=1.2)
+    node = records.step_node(plan_id, StoredStep(STEPS[1], "failed", "imagined failure", slip))
+    nodes[node.uuid] = node
+    assert records.stored_plan(plan_id, nodes.values(), change.upsert_rels).steps[1].failure == slip
 
 
 def test_malformed_plans_name_the_property():
@@ -266,7 +272,8 @@ def test_malformed_plans_name_the_property():
              (with_props(plan_node, goal_id=7), step, "goal_id", plan_node.properties["name"]),
              (plan_node, with_props(step, index=None), "index", step.properties["name"]),
              (plan_node, with_props(step, index="0"), "index", step.properties["name"]),
-             (plan_node, with_props(step, status="maybe"), "status", step.properties["name"])]
+             (plan_node, with_props(step, status="maybe"), "status", step.properties["name"]),
+             (plan_node, with_props(step, failure='{"kind": "teleported"}'), "failure", step.properties["name"])]
     for bad_plan, bad_step, prop, who in cases:
         with raises_naming(prop, record=who):
             records.stored_plan(header.plan_id, [bad_plan, bad_step, *rest], change.upsert_rels)

@@ -82,6 +82,13 @@ class Schema(msgspec.Struct, frozen=True):
     """Pairs (parameter or constant) that must be bound to the same entity."""
     cost: Annotated[float, msgspec.Meta(ge=0)] = 1.0
     description: str = ""
+    variant_of: str = ""
+    """The schema this one is a physical variant of (the same effects at another speed or force), if any."""
+
+    @property
+    def family(self) -> str:
+        """The schema whose variants this one and its siblings are (itself when it is no variant)."""
+        return self.variant_of or self.name
 
 
 class Entity(msgspec.Struct, frozen=True):

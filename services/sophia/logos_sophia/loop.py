@@ -22,13 +22,18 @@ from logos_shared.messages.sophia import Progress, RuledOut
 from logos_shared import records
 from logos_shared.plans import GOAL, INIT, Plan, PlanStep
 from logos_shared.records import PlanHeader, StoredPlan, StoredStep
-from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
+from logos_shared.world import (AnyFailure, Collision, ObservedState, Overloaded, RolloutResult, Step, StepOutcome,
+                                Unreachable)
 from logos_sophia.planning import PlanFound, PlanningModelError, Unsolvable, solve
 
 log = logging.getLogger("logos.sophia")
 
 MAX_PLANS = 6
 """Plans tried for one goal (imagined failures and replans from observation together)."""
+
+VARIANT_INDEPENDENT = (Collision, Unreachable, Overloaded)
+"""Failures that no physical variant of the step changes (its path, its reach, its load): they rule out
+the step's variants with it. Any other failure (a slip, a drop) rules out that variant alone."""
 
 
 class GraphPort(Protocol):
@@ -97,6 +102,17 @@ def backward_chain(plan: Plan) -> list[str]:
 
     visit(GOAL, 1)
     return lines
+
+
+def ruled_out_by(model: DomainModel, step: PlanStep, failure: AnyFailure | None) -> list[tuple[str, tuple[str, ...]]]:
+    """The ground actions a rehearsal failure of ``step`` rules out, as (schema, args): the step itself,
+    and for a failure no variant changes (`VARIANT_INDEPENDENT`) every variant of it on the same arguments."""
+    if not isinstance(failure, VARIANT_INDEPENDENT):
+        return [(step.schema, step.args)]
+    family = {s.name: s.family for s in model.schemas}
+    mine = family.get(step.schema, step.schema)
+    return [(step.schema, step.args)] + [(name, step.args) for name, head in sorted(family.items())
+                                         if head == mine and name != step.schema]
 
 
 def instead_of(plan: StoredPlan, index: int, earlier: Iterable[StoredPlan]) -> tuple[RuledOut, ...]:
@@ -187,8 +203,10 @@ class GoalRunner:
                         record.ruled_out.append(RuledOut(plan_id, idx, plan.steps[idx].signature, failure))
                     self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why, measured=failure,
                               duration_s=imagine_s, **_about(plan.steps[idx]))
-                    excluded.append((plan.steps[idx].schema, plan.steps[idx].args))
-                    self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
+                    ruled_out = ruled_out_by(model, plan.steps[idx], failure)
+                    excluded += ruled_out
+                    self._say(record, "replanning", "excluding " + ", ".join(
+                        f"{schema}({', '.join(args)})" for schema, args in ruled_out), plan_id=plan_id)
                     continue
                 self._say(record, "rehearsed", f"rehearsal succeeded ({len(rollout.outcomes)} steps)",
                           plan_id=plan_id, duration_s=imagine_s)

@@ -13,6 +13,7 @@ from logos_shared.domain import DomainModel, Goal
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange
 from logos_shared.messages.sophia import Progress
+from logos_shared.plans import PlanStep
 from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.world import (Collision, Failure, ObservedState, Overloaded, RolloutResult, Slipped, Step,
                                 StepOutcome)
@@ -115,6 +116,9 @@ def test_a_failed_rehearsal_names_the_step_by_its_typed_fields(fails):
     assert (failed.schema, failed.args) == (imagined[0].schema, imagined[0].args)
     assert record.status == "rehearsed"  # replanned over the waypoint, and that rehearsal succeeded
     assert [e.stage for e in events].count("rehearsed") == 1
+    # A collision rules out the slow carry on the same path with it: one failed rehearsal, not two.
+    assert len(imagined) == 1
+    assert "MoveToPlaceViaWaypoint" in [s.schema for s in record.attempts[-1].plan.steps]
 
 
 def stored_plans(graph: Graph) -> list[records.StoredPlan]:
@@ -146,11 +150,23 @@ def test_a_slip_in_the_fast_carry_is_recorded_with_its_numbers_and_the_slow_carr
     assert instead_of(chosen, release, plans.values()) == ()  # no alternative of the release failed
 
 
-def test_an_overload_in_every_grasp_is_no_plan_with_the_figures_and_nothing_executed():
+def test_an_overload_rules_out_every_grasp_variant_no_plan_with_the_figures_and_nothing_executed():
     record, events, _ = run(execute=True, fails=("Grasp", "GraspFirmly"), failure=OVERLOAD)
     assert record.status == "failed" and record.detail.startswith("no plan")
     assert not [e for e in events if e.stage in ("executing", "executed")]
+    assert [e.schema for e in events if e.stage == "imagined"] == ["Grasp"]  # the firm grasp lifts the same load
     [failed] = [e for e in events if e.stage == "failed"]
-    assert [r.signature.split("(")[0] for r in failed.ruled_out] == ["Grasp", "GraspFirmly"]
-    assert all(r.failure == OVERLOAD for r in failed.ruled_out)
+    assert [(r.signature, r.failure) for r in failed.ruled_out] == [
+        ("Grasp(gripper, red_block, table)", OVERLOAD)]
     assert "9.92 N" in str(failed.ruled_out[0])
+
+
+def test_a_slip_rules_out_only_the_variant_that_slipped():
+    from logos_sophia.loop import ruled_out_by
+
+    model = Graph().model
+    grasp = next(s for s in model.schemas if s.name == "Grasp")
+    step = PlanStep(index=1, schema="Grasp", args=("gripper", "red_block", "table"))
+    assert ruled_out_by(model, step, SLIP) == [("Grasp", step.args)]
+    assert ruled_out_by(model, step, OVERLOAD) == [("Grasp", step.args), ("GraspFirmly", step.args)]
+    assert grasp.family == "Grasp" and next(s for s in model.schemas if s.name == "GraspFirmly").family == "Grasp"

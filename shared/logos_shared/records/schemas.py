@@ -79,6 +79,7 @@ def schema_of(node: NodeRecord, index: _Index) -> Schema:
         equal=tuple(equal),
         cost=props.number("cost", 1.0),
         description=props.text("description", ""),
+        variant_of=props.text("variant_of", ""),
         **conditions,
     )
 
@@ -152,7 +153,8 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
     constraints = [f"{a} != {b}" for a, b in schema.distinct] + [f"{a} = {b}" for a, b in schema.equal]
     props: dict[str, PropertyValue] = {"name": schema.name, "action": schema.name, "cost": float(schema.cost),
                                        **scoped}
-    put(props, constraints=constraints or None, description=schema.description or None)
+    put(props, constraints=constraints or None, description=schema.description or None,
+        variant_of=schema.variant_of or None)
     sid = uid(f"schema:{schema.name}")
     nodes = [NodeRecord(sid, (PROCESS, SCHEMA), props)]
     rels: list[RelRecord] = []
