@@ -554,9 +554,14 @@ def test_a_commit_cut_between_neo4j_and_milvus_is_repaired_at_start(config, back
     (journal / "cut-short").write_text(kettle.uuid)
     hcg_services["hcg-store"] = ServiceProcess(["-m", "logos_hcg_store.node"], hcg_services["hcg-store"].log)
     _wait_present(backend.config, "hcg-store", hcg_services["hcg-store"])
-    hits = bus.call(hcg.SEARCH, hcg.Search(text="samovar", limit=1, labels=("Concept",))).hits
-    assert hits[0].uuid == kettle.uuid and hits[0].name == "Samovar"
-    assert not list(journal.iterdir())
+    try:
+        hits = list(bus.call(hcg.SEARCH, hcg.Search(text="samovar", limit=5, labels=("Concept",))).hits)
+        # the graph is shared by both Milvus backends' runs: another run's samovar may rank beside it
+        ranks = [h.uuid for h in hits if h.name == "Samovar"]
+        assert kettle.uuid in ranks and hits[:len(ranks)] == [h for h in hits if h.name == "Samovar"], hits
+        assert not list(journal.iterdir())
+    finally:
+        bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(delete_nodes=(kettle.uuid,))), timeout=30)
 
 
 def test_neo4j_down_is_a_typed_error(config, backend, bus, loaded, neo4j_server):
