@@ -44,13 +44,12 @@ def _env(home: Path) -> dict[str, str]:
 def raw_call(bus, endpoint, fields: dict, timeout: float = 60.0):
     """Send a request as a hand-made dict (what a client that skips the schema sends) and return the
     typed reply, or raise the typed error the service answered with."""
-    from logos_shared import keys
     from logos_shared.bus import decoder_for
     from logos_shared.errors import raise_error
     from logos_shared.messages.base import SCHEMA_VERSION, Error
 
     tag = endpoint.request.__struct_config__.tag
-    replies = bus.session.get(keys.query_key(endpoint.service, endpoint.verb),
+    replies = bus.session.get(bus.instance_key(endpoint),
                               payload=msgspec.msgpack.encode({"type": tag, **fields}),
                               attachment=SCHEMA_VERSION.encode(), timeout=timeout)
     for reply in replies:

@@ -57,7 +57,7 @@ def test_malformed_payload_names_the_field(bus, echo):
 
 
 def test_garbage_bytes_get_a_decode_error(bus, echo):
-    replies = list(bus.session.get("logos/echo/echo", payload=b"\xc1\xc1", attachment=b"0.1", timeout=5))
+    replies = list(bus.session.get(bus.instance_key(ECHO), payload=b"\xc1\xc1", attachment=b"0.1", timeout=5))
     assert len(replies) == 1
     from logos_shared.bus import decoder_for
     from logos_shared.messages.base import Error
@@ -70,7 +70,7 @@ def test_other_schema_version_is_refused(bus, echo):
     from logos_shared.bus import decoder_for, encode
     from logos_shared.messages.base import Error
 
-    replies = list(bus.session.get("logos/echo/echo", payload=encode(EchoRequest(text="x")), attachment=b"9.9"))
+    replies = list(bus.session.get(bus.instance_key(ECHO), payload=encode(EchoRequest(text="x")), attachment=b"9.9"))
     error = decoder_for(EchoReply | Error).decode(replies[0].ok.payload.to_bytes())
     assert error.code == "version_mismatch"
     with pytest.raises(VersionMismatch):
@@ -119,3 +119,22 @@ def test_presence_follows_the_process(bus, echo):
     wait_until(lambda: not bus.alive("echo"), 30, "the killed echo's presence gone")
     with pytest.raises(NoSuchService):
         bus.call(ECHO, EchoRequest(text="gone"), timeout=5)
+
+
+@pytest.mark.parametrize("leave", ["stop", "kill"])
+def test_calls_go_to_the_oldest_live_instance_and_on_when_it_leaves(bus, spawn, leave):
+    """Each instance serves its own key and callers pick one from the live tokens, so a caller that used
+    the first instance reaches the second as soon as the first is gone (stopped, or killed with -9)."""
+    first = spawn(ECHO_NODE, "echo")
+    assert bus.call(ECHO, EchoRequest(text="one"), timeout=5).served_by.endswith(str(first.proc.pid))
+    second = spawn(ECHO_NODE, "echo")
+    wait_until(lambda: len(bus.present("echo")) == 2, 60, "two echo instances present")
+    for _ in range(3):
+        assert bus.call(ECHO, EchoRequest(text="still one"), timeout=5).served_by.endswith(str(first.proc.pid))
+    if leave == "stop":
+        first.stop()
+    else:
+        first.proc.kill()
+        first.proc.wait()
+    for _ in range(3):
+        assert bus.call(ECHO, EchoRequest(text="two"), timeout=5).served_by.endswith(str(second.proc.pid))

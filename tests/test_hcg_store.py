@@ -610,11 +610,6 @@ def test_several_validators_can_be_present_at_once(bus, loaded, second_validator
         commits_are_validated(bus, f"both{i}")
 
 
-@pytest.mark.xfail(strict=False, raises=(Timeout, Unavailable), reason=(
-    "a Zenoh client session that has routed a query to one of several queryables of a key may keep routing "
-    "to it after it leaves (eclipse-zenoh 1.10.2; a fresh session routes to the one left): hcg-store's "
-    "long-lived session then times out on validate_change. Whether the first commit reached the validator "
-    "that leaves is up to Zenoh, so the test passes or fails by chance until logos_shared.bus routes around it."))
 def test_the_second_validator_serves_when_the_first_leaves(bus, loaded, hcg_services, second_validator):
     commits_are_validated(bus, "before")
     hcg_services["validator"].stop()

@@ -25,15 +25,26 @@ import zenoh
 from benchlib import RESULTS, free_port, percentile, write_result
 
 from logos_apollo.supervisor import start_router, stop_pid
+from logos_shared import keys
 from logos_shared.bus import Bus, zenoh_config
 from logos_shared.config import load_config
 from logos_shared.errors import NoSuchService, Timeout
 from logos_shared.messages.base import Endpoint, Message, Topic
 
-RAW_KEY = "bench/raw/echo"
-RAW_SLOW_KEY = "bench/raw/slow"
+# raw Zenoh goes through the same authenticated router, on keys the bench's role is granted
+RAW_KEY = keys.instance_key("bench", "raw_echo", "raw")
+RAW_SLOW_KEY = keys.instance_key("bench", "raw_slow", "raw")
+RAW_NOBODY_KEY = keys.instance_key("nobody", "ping", "raw")
 SLOW_HANDLER_S = 1.0
-RAW_TOPIC = "bench/raw/events"
+RAW_TOPIC = keys.event_key("bench/raw")
+BENCH_ROLE = """# every process of the bus benchmark comes as this role
+[[roles]]
+name = "bench"
+serves = ["bench"]
+calls = [["bench", "*"], ["nobody", "*"]]
+publishes = ["bench/blobs", "bench/raw"]
+subscribes = ["bench/blobs", "bench/raw"]
+"""
 
 
 class Ping(Message, tag="ping"):
@@ -78,7 +89,7 @@ def serve(kind: str) -> None:
 
     with Bus(config.bus) as bus:
         with bus.serve(PING, lambda req: Pong(seq=req.seq, text=req.text)), bus.serve(SLOW_PING, slow_pong):
-            with bus.declare_presence("bench", "server"):
+            with bus.declare_presence("bench"):
                 print("ready", flush=True)
                 sys.stdin.read()
 
@@ -159,7 +170,7 @@ def failure_paths(bus: Bus, kind: str, n: int, timeout: float = 0.25) -> dict:
         for i in range(n):
             t = time.perf_counter()
             if kind == "raw":
-                assert not list(bus.session.get("bench/raw/nobody", payload=b"?", timeout=5))
+                assert not list(bus.session.get(RAW_NOBODY_KEY, payload=b"?", timeout=5))
             else:
                 try:
                     bus.call(NOBODY, Ping(seq=i, text="?"), timeout=5)
@@ -225,7 +236,10 @@ def main() -> int:
         return 0
 
     home = tempfile.mkdtemp(prefix="logos-bench-")
-    os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}")
+    roles = Path(home) / "bench-roles.toml"
+    roles.write_text(BENCH_ROLE)
+    os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
+                      LOGOS_BUS_ROLE="bench", LOGOS_BUS_ROLES=str(roles))
     config = load_config()
     router = start_router(config, Path(home) / "router.log")
     try:

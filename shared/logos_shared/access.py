@@ -96,12 +96,12 @@ def _service_keys(service: str) -> list[str]:
     verbs = [ep.verb for ep in endpoints() if ep.service == service]
     if not verbs:
         return [keys.service_pattern(service)]
-    return [keys.query_key(service, v) for v in ("health", *verbs)]
+    return [keys.instances_pattern(service, v) for v in ("health", *verbs)]
 
 
 def served_keys(r: Role) -> list[str]:
-    """Query keys this role answers: every verb of its services, and its own health."""
-    found = {keys.query_key(r.name, "health")}
+    """Query keys this role answers, at any instance: every verb of its services, and its own health."""
+    found = {keys.instances_pattern(r.name, "health")}
     for service in r.serves:
         found.update(_service_keys(service))
     return sorted(found)
@@ -110,7 +110,7 @@ def served_keys(r: Role) -> list[str]:
 def called_keys(r: Role) -> list[str]:
     found = set()
     for service, verb in r.calls:
-        found.update(_service_keys(service) if verb == ANY_VERB else [keys.query_key(service, verb)])
+        found.update(_service_keys(service) if verb == ANY_VERB else [keys.instances_pattern(service, verb)])
     return sorted(found)
 
 

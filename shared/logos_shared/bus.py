@@ -1,15 +1,20 @@
 """The LOGOS bus: typed queryables, calls, pub/sub and presence over Zenoh.
 
 Every handler replies: the typed result, or an `Error` when decoding fails, the handler raises, or
-the caller speaks another schema version. A call returns the typed reply or raises a `LogosError`:
-`NoSuchService` at once when nobody serves the key, `Timeout` when the reply is late, and the
-remote error's own class otherwise.
+the caller speaks another schema version. Each bus is one instance: it serves a verb on the key of
+its own instance, and a caller sends each request to one live instance of the service, picked from
+the liveliness tokens (a Zenoh session may keep routing a shared key to a queryable that has left).
+A call returns the typed reply or raises a `LogosError`: `NoSuchService` at once when no instance is
+alive, `Timeout` when the reply is late, and the remote error's own class otherwise.
 """
 
 from __future__ import annotations
 
+import itertools
 import json
 import logging
+import os
+import socket
 import threading
 import time
 from collections.abc import Callable
@@ -45,6 +50,7 @@ _ENCODER = msgspec.msgpack.Encoder()
 _VERSION = SCHEMA_VERSION.encode()
 _decoders: dict[Any, msgspec.msgpack.Decoder] = {}
 _decoders_lock = threading.Lock()
+_buses_made = itertools.count()
 
 
 def decoder_for(kind: Any) -> msgspec.msgpack.Decoder:
@@ -102,7 +108,7 @@ class Server:
         self.endpoint = endpoint
         self._handler = handler
         self._bus = bus
-        self._key = keys.query_key(endpoint.service, endpoint.verb)
+        self._key = keys.instance_key(endpoint.service, endpoint.verb, bus.instance)
         self._decoder = decoder_for(endpoint.request)
         self._queryable = bus.session.declare_queryable(self._key, self._on_query, complete=True)
 
@@ -189,6 +195,68 @@ class Subscription:
         self.close()
 
 
+class Directory:
+    """The live instances of the services a bus calls, from their liveliness tokens.
+
+    One liveliness subscriber keeps the table current; a liveliness query refreshes a service's
+    instances the first time it is called and whenever the table would fail a call (no instance, or
+    none that replied), so a missed token event costs a refresh, never a wrong answer. Instances stay
+    in the order they appeared: callers use the oldest live one first.
+    """
+
+    def __init__(self, bus: Bus) -> None:
+        self._bus = bus
+        self._lock = threading.Lock()
+        self._live: dict[str, dict[str, None]] = {}
+        self._events = 0
+        self._last_event: dict[tuple[str, str], int] = {}
+        self._subscriber = bus.session.liveliness().declare_subscriber(keys.alive_pattern(), self._on_token)
+
+    def instances(self, service: str) -> list[str]:
+        """The live instances of `service`, oldest first."""
+        with self._lock:
+            live = self._live.get(service)
+            if live is not None:
+                return list(live)
+        return self.refresh(service)
+
+    def refresh(self, service: str) -> list[str]:
+        """Ask the router for the live tokens of `service` and update the table with them, except
+        for instances whose token events arrived meanwhile (those are newer than the answer)."""
+        with self._lock:
+            asked_at = self._events
+        found = [instance for _, instance in self._bus.present(service)]
+        with self._lock:
+            live = self._live.setdefault(service, {})
+            newer = {i for (s, i), at in self._last_event.items() if s == service and at > asked_at}
+            for instance in list(live):
+                if instance not in found and instance not in newer:
+                    del live[instance]
+            for instance in found:
+                if instance not in newer:
+                    live.setdefault(instance)
+            return list(live)
+
+    def _on_token(self, sample: zenoh.Sample) -> None:
+        try:
+            service, instance = keys.parse_alive_key(str(sample.key_expr))
+        except ValueError:
+            return
+        with self._lock:
+            self._events += 1
+            self._last_event[(service, instance)] = self._events
+            live = self._live.get(service)
+            if live is None:
+                return  # never called: its first call asks the router
+            if sample.kind == zenoh.SampleKind.PUT:
+                live.setdefault(instance)
+            else:
+                live.pop(instance, None)
+
+    def close(self) -> None:
+        self._subscriber.undeclare()
+
+
 class Bus:
     """One Zenoh session with typed helpers. Use as a context manager or call `open`/`close`."""
 
@@ -197,8 +265,12 @@ class Bus:
         self.config = config
         self.mode = mode or config.mode
         self.role = role or config.role
+        made = next(_buses_made)
+        self.instance = f"{socket.gethostname().replace('.', '-')}-{os.getpid()}" + (f"-{made}" if made else "")
+        """This bus's instance name: the last chunk of the keys it serves and of its presence token."""
         self._workers = workers
         self._session: zenoh.Session | None = None
+        self._directory: Directory | None = None
         self._executor: ThreadPoolExecutor | None = None
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._lock = threading.Lock()
@@ -225,6 +297,9 @@ class Bus:
         for publisher in self._publishers.values():
             publisher.undeclare()
         self._publishers.clear()
+        if self._directory is not None:
+            self._directory.close()
+            self._directory = None
         self._session.close()
         self._session = None
         if self._executor is not None:
@@ -244,6 +319,14 @@ class Bus:
         return self._session
 
     @property
+    def directory(self) -> Directory:
+        """The live instances of the services this bus calls (made on first use)."""
+        with self._lock:
+            if self._directory is None:
+                self._directory = Directory(self)
+            return self._directory
+
+    @property
     def executor(self) -> ThreadPoolExecutor:
         if self._executor is None:
             raise RuntimeError("the bus is not open")
@@ -255,17 +338,51 @@ class Bus:
         return Server(self, endpoint, handler)
 
     def call(self, endpoint: Endpoint[ReqT, RepT], request: ReqT, *, timeout: float | None = None) -> RepT:
-        """Send `request` and return the typed reply, or raise the matching `LogosError`."""
+        """Send `request` to a live instance of the service and return the typed reply, or raise the
+        matching `LogosError`. An instance that gives no reply at once (it has just left) is passed
+        over for the next live one."""
         timeout = self.config.call_timeout_s if timeout is None else timeout
-        key = keys.query_key(endpoint.service, endpoint.verb)
-        started = time.monotonic()
-        replies = self.session.get(
-            key,
-            payload=encode(request),
-            attachment=_VERSION,
-            timeout=timeout,
-            consolidation=zenoh.ConsolidationMode.NONE,
-        )
+        deadline = time.monotonic() + timeout
+        payload = encode(request)
+        tried: set[str] = set()
+        for refresh in (False, True):
+            if refresh and time.monotonic() >= deadline:
+                break
+            instances = (self.directory.refresh if refresh else self.directory.instances)(endpoint.service)
+            for instance in instances:
+                if instance in tried:
+                    continue
+                tried.add(instance)
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    break
+                replied, result = self._ask(endpoint, instance, payload, left, timeout)
+                if replied:
+                    return result
+        self.check_router()
+        if time.monotonic() >= deadline:
+            raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
+                          service=endpoint.service, timeout_s=timeout)
+        if not tried:
+            raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
+        raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb} (it failed, or the role "
+                      f"{self.role} may not call it)", service=endpoint.service)
+
+    def instance_key(self, endpoint: Endpoint, instance: str | None = None) -> str:
+        """The key of `endpoint` at `instance`, or at the oldest live instance of its service
+        (`NoSuchService` if none): for callers that send raw bytes."""
+        if instance is None:
+            live = self.directory.instances(endpoint.service) or self.directory.refresh(endpoint.service)
+            if not live:
+                raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
+            instance = live[0]
+        return keys.instance_key(endpoint.service, endpoint.verb, instance)
+
+    def _ask(self, endpoint: Endpoint, instance: str, payload: bytes, left: float, timeout: float) -> tuple[bool, Any]:
+        """Query one instance: (True, typed reply) or (False, None) when no reply came."""
+        key = keys.instance_key(endpoint.service, endpoint.verb, instance)
+        replies = self.session.get(key, payload=payload, attachment=_VERSION, timeout=left,
+                                   consolidation=zenoh.ConsolidationMode.NONE)
         for reply in replies:
             ok = reply.ok
             if ok is None:
@@ -280,15 +397,8 @@ class Bus:
                 raise InternalError(f"undecodable reply from {key}: {exc}", service=endpoint.service) from exc
             if isinstance(result, Error):
                 raise_error(result)
-            return result
-        self.check_router()
-        if time.monotonic() - started >= timeout:
-            raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
-                          service=endpoint.service, timeout_s=timeout)
-        if not self.alive(endpoint.service):
-            raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
-        raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb} (it failed, or the role "
-                      f"{self.role} may not call it)", service=endpoint.service)
+            return True, result
+        return False, None
 
     # pub/sub -------------------------------------------------------------------------------
     def publish(self, topic: Topic[ReqT], event: ReqT) -> None:
@@ -312,9 +422,10 @@ class Bus:
         return Subscription(self, topic, callback)
 
     # presence ------------------------------------------------------------------------------
-    def declare_presence(self, service: str, instance: str) -> zenoh.LivelinessToken:
-        """A liveliness token that exists while this session does."""
-        return self.session.liveliness().declare_token(keys.alive_key(service, instance))
+    def declare_presence(self, service: str) -> zenoh.LivelinessToken:
+        """The liveliness token of this bus's instance of `service`: callers send it requests while
+        it exists (declare it once the queryables are)."""
+        return self.session.liveliness().declare_token(keys.alive_key(service, self.instance))
 
     def present(self, service: str | None = None, *, timeout: float = 1.0) -> list[tuple[str, str]]:
         """(service, instance) pairs whose liveliness tokens are alive now."""

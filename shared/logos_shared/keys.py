@@ -1,6 +1,7 @@
 """Key expressions of the LOGOS bus, built here and nowhere else.
 
-``logos/<service>/<verb>`` for queryables, ``logos/events/<topic>`` for pub/sub, and
+``logos/<service>/<verb>/<instance>`` for queryables (one key per serving instance, so a caller
+addresses the instance it picked from the live tokens), ``logos/events/<topic>`` for pub/sub, and
 ``logos/alive/<service>/<instance>`` for liveliness tokens.
 """
 
@@ -19,12 +20,23 @@ def _chunk(value: str, what: str) -> str:
 
 
 def query_key(service: str, verb: str) -> str:
+    """The service key of a verb: its instances serve the keys below it."""
     return f"{PREFIX}/{_chunk(service, 'service')}/{_chunk(verb, 'verb')}"
 
 
+def instance_key(service: str, verb: str, instance: str) -> str:
+    """The key one instance of a service answers a verb on."""
+    return f"{query_key(service, verb)}/{_chunk(instance, 'instance')}"
+
+
+def instances_pattern(service: str, verb: str) -> str:
+    """Matches the keys of a verb at every instance of its service."""
+    return f"{query_key(service, verb)}/*"
+
+
 def service_pattern(service: str) -> str:
-    """Matches every queryable of one service."""
-    return f"{PREFIX}/{_chunk(service, 'service')}/*"
+    """Matches every queryable of one service, at every instance."""
+    return f"{PREFIX}/{_chunk(service, 'service')}/*/*"
 
 
 def event_key(topic: str) -> str:

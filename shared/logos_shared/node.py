@@ -11,7 +11,6 @@ import importlib.metadata
 import logging
 import os
 import signal
-import socket
 import threading
 import time
 
@@ -39,9 +38,9 @@ class Node:
         if not self.service:
             raise TypeError(f"{type(self).__name__} must set the class attribute 'service'")
         self.config = config
-        self.instance = f"{socket.gethostname().replace('.', '-')}-{os.getpid()}"
         self.version = package_version()
         self.bus = Bus(config.bus, role=self.service)
+        self.instance = self.bus.instance
         self._handles: list[Server | Subscription] = []
         self._token = None
         self._started = time.monotonic()
@@ -52,7 +51,7 @@ class Node:
         self.bus.open()
         self.serve(health_endpoint(self.service), self._health)
         self.on_configure()
-        self._token = self.bus.declare_presence(self.service, self.instance)
+        self._token = self.bus.declare_presence(self.service)
         log.info("%s %s ready as %s", self.service, self.version, self.instance)
 
     def cleanup(self) -> None:

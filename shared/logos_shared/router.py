@@ -18,7 +18,7 @@ def main() -> int:
     config = load_config()
     private_folder(config.home_path)
     with Bus(config.bus, mode="router") as bus:
-        with bus.declare_presence("router", "main"):
+        with bus.declare_presence("router"):
             log.info("router listening on %s", config.bus.router_endpoint)
             print(f"router ready {config.bus.router_endpoint}", flush=True)
             wait_for_signal()

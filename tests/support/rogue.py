@@ -33,9 +33,13 @@ def main(argv: list[str]) -> int:
             with bus.serve(target, forged), bus.serve(
                 health_endpoint(bus.role),
                 lambda _r: HealthReply(service=bus.role, instance="rogue", version="0", uptime_s=0.0),
-            ), bus.declare_presence(target.service, "rogue"):
+            ):
+                # present as the service it answers (which only that service's role may be) and as itself
+                tokens = [bus.declare_presence(name) for name in dict.fromkeys((target.service, bus.role))]
                 print("ready", flush=True)
                 wait_for_signal()
+                for token in tokens:
+                    token.undeclare()
         elif argv[0] == "publish":
             print("ready", flush=True)
             while True:
