@@ -110,6 +110,22 @@ class ObstacleSpec(SceneStruct):
     rgba: Rgba = (0.45, 0.45, 0.45, 1.0)
 
 
+Setting = Annotated[float, msgspec.Meta(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
+
+
+class BodySpec(SceneStruct):
+    """A body of a kind a domain brings (a cabinet with a drawer): ``kind`` is its Concept, which the
+    domain's talos skills register as a body kind; ``pose`` is the centre of its bounding box, ``size``
+    the box's full extents, ``settings`` the kind's own numbers by name (checked by the kind)."""
+
+    kind: Name
+    name: Name
+    pose: Pose
+    size: Size3
+    rgba: Rgba = (0.6, 0.6, 0.6, 1.0)
+    settings: Annotated[dict[Name, Setting], msgspec.Meta(max_length=32)] = {}
+
+
 class GripperSpec(SceneStruct):
     """A Cartesian gantry (slide joints x, y, z) carrying a two-finger parallel gripper.
 
@@ -166,6 +182,8 @@ class SceneSpec(SceneStruct):
     blocks: Annotated[tuple[BlockSpec, ...], msgspec.Meta(max_length=64)] = ()
     bins: Annotated[tuple[BinSpec, ...], msgspec.Meta(max_length=16)] = ()
     obstacles: Annotated[tuple[ObstacleSpec, ...], msgspec.Meta(max_length=64)] = ()
+    #: bodies of the kinds the scene's domain brings (see `BodySpec`).
+    bodies: Annotated[tuple[BodySpec, ...], msgspec.Meta(max_length=32)] = ()
     gripper: GripperSpec = GripperSpec()
     physics: PhysicsSpec = PhysicsSpec()
     camera: CameraSpec | None = None
@@ -173,7 +191,7 @@ class SceneSpec(SceneStruct):
     def __post_init__(self) -> None:
         names = [self.table.name, self.gripper.name, HOME, ELSEWHERE]
         names += [b.name for b in self.blocks] + [b.name for b in self.bins]
-        names += [o.name for o in self.obstacles]
+        names += [o.name for o in self.obstacles] + [b.name for b in self.bodies]
         if self.camera is not None:
             names.append(self.camera.name)
         seen: set[str] = set()
@@ -196,6 +214,7 @@ class SceneSpec(SceneStruct):
         types.update({b.name: "Block" for b in self.blocks})
         types.update({b.name: "Bin" for b in self.bins})
         types.update({o.name: "Obstacle" for o in self.obstacles})
+        types.update({b.name: b.kind for b in self.bodies})
         if self.camera is not None:
             types[self.camera.name] = "Camera"
         return types
@@ -231,6 +250,8 @@ class ObservedState(msgspec.Struct, frozen=True):
     #: touching pairs of entity names (sorted, each pair once); gripper parts count as the gripper.
     contacts: tuple[tuple[str, str], ...]
     tool_position: Vec3
+    #: joint name -> position (metres or radians) of the joints of the scene's domain bodies (a drawer's slide).
+    joints: dict[str, float] = {}
 
     def holds(self, fact: Fact | str) -> bool:
         if isinstance(fact, str):

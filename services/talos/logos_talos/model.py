@@ -1,4 +1,5 @@
-"""MJCF model of a scene: table, free blocks, open-top bins, static obstacles and a gantry gripper.
+"""MJCF model of a scene: table, free blocks, open-top bins, static obstacles, the bodies of the kinds the
+scene's domain brings (`logos_talos.bodies`) and a gantry gripper.
 
 Built programmatically with ``dm_control.mjcf`` from a ``SceneSpec``. Nothing is welded or attached:
 a grasp holds only by the friction of the finger pads. Element names follow fixed patterns (see
@@ -14,6 +15,7 @@ import mujoco
 from dm_control import mjcf
 
 from logos_shared.world import BinSpec, CameraSpec, SceneSpec
+from logos_talos.skills import skills_for
 
 #: Gripper geometry, metres, relative to the tool point (midway between the pads, at their centre).
 PAD_HALF = (0.015, 0.004, 0.015)
@@ -156,7 +158,7 @@ def _add_gripper(root, scene: SceneSpec) -> None:
 
 
 def build_mjcf(scene: SceneSpec) -> mjcf.RootElement:
-    """The scene as an MJCF element tree."""
+    """The scene as an MJCF element tree (its bodies built by the kinds of its domain's skill set)."""
     root = mjcf.RootElement(model="logos_world")
     p = scene.physics
     root.option.timestep = p.timestep
@@ -185,6 +187,9 @@ def build_mjcf(scene: SceneSpec) -> mjcf.RootElement:
     for o in scene.obstacles:
         body = world.add("body", name=o.name, pos=list(o.pose.position), quat=list(o.pose.quaternion))
         body.add("geom", name=f"{o.name}_geom", type="box", size=_half(o.size), rgba=list(o.rgba), condim=3)
+    kinds = skills_for(scene.domain).bodies if scene.bodies else {}
+    for spec in scene.bodies:
+        kinds[spec.kind].build(world, spec)
     if scene.camera is not None:
         c = scene.camera
         world.add("camera", name=c.name, pos=list(c.position), xyaxes=_camera_xyaxes(c), fovy=c.fovy)

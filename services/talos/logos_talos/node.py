@@ -87,6 +87,7 @@ class TalosNode(Node):
             "blocks": ",".join(b.name for b in scene.blocks),
             "bins": ",".join(b.name for b in scene.bins),
             "obstacles": ",".join(o.name for o in scene.obstacles),
+            "bodies": ",".join(b.name for b in scene.bodies),
             "recording": str(recorder.path) if recorder is not None else ("on" if self._record else "off"),
         }
 
@@ -225,8 +226,9 @@ class TalosNode(Node):
             self._close_recording()
             self.world = world
             state = world.observe()
-        log.info("loaded a scene of %d blocks, %d bins, %d obstacles%s", len(scene.blocks), len(scene.bins),
-                 len(scene.obstacles), f"; left out: {'; '.join(ignored)}" if ignored else "")
+        log.info("loaded a %s scene of %d blocks, %d bins, %d obstacles, %d domain bodies%s", scene.domain,
+                 len(scene.blocks), len(scene.bins), len(scene.obstacles), len(scene.bodies),
+                 f"; left out: {'; '.join(ignored)}" if ignored else "")
         return msg.Observation(state=state, scene=world.scene, ignored=ignored)
 
     def _scene_from_hcg(self) -> tuple[SceneSpec, tuple[str, ...]]:
@@ -257,10 +259,11 @@ class TalosNode(Node):
         """What keeps the domain's default scene from being built, each naming its file and body."""
         source = req.scene_source or "the domain's scene"
         try:
-            scene = graph_scene(req.scene_nodes, req.scene_rels).scene
+            scene, ignored = graph_scene(req.scene_nodes, req.scene_rels, domain=req.domain)
         except BadRequest as exc:
             return [f"{source}: {exc.message}"]
-        return [f"{source}: {problem}" for problem in placement_problems(scene)]
+        unbuilt = [f"{source}: entity {line} (no body kind in logos_talos.skills.{req.domain})" for line in ignored]
+        return unbuilt + [f"{source}: {problem}" for problem in placement_problems(scene)]
 
     def _push(self, req: msg.Push) -> msg.Observation:
         with self._lock:

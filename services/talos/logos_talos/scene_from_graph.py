@@ -18,6 +18,11 @@ Obstacle   a static box; position and all three sizes required
 Camera     a fixed camera (at most one); ``position_*`` optional, it looks at the table's centre
 ========== ============================================================================================
 
+and an entity of a Concept for which the scene's domain registers a body kind (`logos_talos.bodies`)
+becomes a body of that kind, read by the kind's ``from_entity``. The scene's domain is the one given,
+or else the domain whose skill set simulates the most of the entities (the one with the fewest body
+kinds on a tie: the plain pick-and-place world unless a domain's bodies are in the graph).
+
 Entities of other types (a Cup, a Sensor that is not a camera, no type at all) are left out, each
 with a one-line reason. A required property that is missing, or any value that is not usable (not a
 number, not positive, an unknown colour, a name a scene cannot use) raises `InvalidEntity`, a
@@ -51,6 +56,8 @@ from logos_shared.world import (
     TableSpec,
     validated,
 )
+from logos_talos.bodies import BodyKind
+from logos_talos.skills import domain_modules, skills_for
 
 #: Concept name -> the kind of body it becomes.
 KINDS: dict[str, str] = {
@@ -104,7 +111,7 @@ class GraphScene(NamedTuple):
     ignored: tuple[str, ...]
 
 
-class _Entity:
+class SceneEntity:
     """One entity's typed view, with the checks a body of the scene needs."""
 
     def __init__(self, view: EntityView) -> None:
@@ -159,10 +166,14 @@ class _Entity:
         return (self.check("friction", self.view.friction, non_negative=True), default[1], default[2])
 
 
-def _kind_of(entity: EntityView) -> str | None:
-    """The kind of the nearest known Concept up the entity's IS_A ancestry."""
+BODY = "body"
+"""The group of the entities that are bodies of a domain's kinds."""
+
+
+def _kind_of(entity: EntityView, bodies: dict[str, BodyKind]) -> str | None:
+    """The kind of the nearest known Concept up the entity's IS_A ancestry (`BODY` for a body kind's)."""
     for level in entity.ancestry:
-        kinds = {KINDS[n] for n in level if n in KINDS}
+        kinds = {KINDS[n] if n in KINDS else BODY for n in level if n in KINDS or n in bodies}
         if len(kinds) > 1:
             raise InvalidEntity(entity.name, "IS_A", f"is of several kinds at once: {', '.join(sorted(kinds))}")
         if kinds:
@@ -170,17 +181,36 @@ def _kind_of(entity: EntityView) -> str | None:
     return None
 
 
-def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> GraphScene:
-    """The scene of the Entity nodes among ``nodes`` (typed by ``rels``' IS_A links), and what was left out."""
+def _body_kind(entity: EntityView, bodies: dict[str, BodyKind]) -> BodyKind:
+    return next(bodies[n] for level in entity.ancestry for n in level if n in bodies)
+
+
+def scene_domain(views: Iterable[EntityView]) -> str:
+    """The domain whose skill set simulates the most of these entities (the fewest body kinds on a tie)."""
+    views = tuple(views)
+    ranked = []
+    for domain in domain_modules():
+        bodies = skills_for(domain).bodies
+        left_out = sum(1 for v in views if _kind_of(v, bodies) is None)
+        ranked.append((left_out, len(bodies), domain))
+    return min(ranked)[2]
+
+
+def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = (), domain: str | None = None) -> GraphScene:
+    """The scene of the Entity nodes among ``nodes`` (typed by ``rels``' IS_A links), and what was left out.
+
+    ``domain`` picks the skill set whose body kinds the scene may use (default: see `scene_domain`)."""
     try:
         views = entities(nodes, rels)
     except InvalidRecord as exc:
         raise InvalidEntity(exc.record, exc.property, exc.problem) from exc
-    groups: dict[str, list[_Entity]] = {k: [] for k in set(KINDS.values())}
+    domain = domain or scene_domain(views)
+    bodies = skills_for(domain).bodies
+    groups: dict[str, list[SceneEntity]] = {k: [] for k in {*KINDS.values(), BODY}}
     ignored: list[str] = []
     for view in views:
-        entity = _Entity(view)
-        kind = _kind_of(view)
+        entity = SceneEntity(view)
+        kind = _kind_of(view, bodies)
         if kind is None:
             direct = view.ancestry[0] if view.ancestry else ()
             why = f"its type {', '.join(direct)} is not simulated" if direct else "it has no type (no IS_A Concept)"
@@ -216,10 +246,11 @@ def graph_scene(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = ()) -> 
     blocks = tuple(_block(e, top) for e in groups["block"])
     bins = tuple(_bin(e, top) for e in groups["bin"])
     obstacles = tuple(_obstacle(e, top) for e in groups["obstacle"])
+    domain_bodies = tuple(_body_kind(e.view, bodies).from_entity(e, top) for e in groups[BODY])
     camera = _camera(groups["camera"][0], table) if groups["camera"] else None
     try:
-        scene = validated(SceneSpec(table=table, blocks=blocks, bins=bins, obstacles=obstacles, gripper=gripper,
-                                    camera=camera))
+        scene = validated(SceneSpec(domain=domain, table=table, blocks=blocks, bins=bins, obstacles=obstacles,
+                                    bodies=domain_bodies, gripper=gripper, camera=camera))
     except (msgspec.ValidationError, ValueError) as exc:
         raise BadRequest(f"the graph's entities do not make a valid scene: {exc}") from exc
     return GraphScene(scene, tuple(ignored))
@@ -230,7 +261,7 @@ def scene_from_records(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord] = 
     return graph_scene(nodes, rels).scene
 
 
-def _check_names(groups: dict[str, list[_Entity]]) -> None:
+def _check_names(groups: dict[str, list[SceneEntity]]) -> None:
     """Raise `InvalidEntity` when two bodies share a name, or a body uses a reserved one."""
     reserved = {ELSEWHERE}
     seen: dict[str, str] = {}
@@ -245,7 +276,7 @@ def _check_names(groups: dict[str, list[_Entity]]) -> None:
             seen[e.name] = kind
 
 
-def _table(e: _Entity) -> TableSpec:
+def _table(e: SceneEntity) -> TableSpec:
     d = TableSpec()
     return TableSpec(
         name=e.name,
@@ -256,7 +287,7 @@ def _table(e: _Entity) -> TableSpec:
     )
 
 
-def _block(e: _Entity, top: float) -> BlockSpec:
+def _block(e: SceneEntity, top: float) -> BlockSpec:
     d = BlockSpec(name="_", pose=Pose((0.0, 0.0, 0.0)))
     size = e.vector("size", d.size, positive=True)
     return BlockSpec(
@@ -269,7 +300,7 @@ def _block(e: _Entity, top: float) -> BlockSpec:
     )
 
 
-def _bin(e: _Entity, top: float) -> BinSpec:
+def _bin(e: SceneEntity, top: float) -> BinSpec:
     d = BinSpec(name="_", pose=Pose((0.0, 0.0, 0.0)))
     size = e.vector("size", d.size, positive=True)
     x, y, z = e.vector("position", (None, None, top + size[2] / 2))
@@ -278,21 +309,21 @@ def _bin(e: _Entity, top: float) -> BinSpec:
     return BinSpec(name=e.name, pose=Pose((x, y, z - size[2] / 2)), size=size, rgba=e.colour(d.rgba))
 
 
-def _obstacle(e: _Entity, top: float) -> ObstacleSpec:
+def _obstacle(e: SceneEntity, top: float) -> ObstacleSpec:
     size = e.vector("size", (None, None, None), positive=True)
     default = ObstacleSpec(name="_", pose=Pose((0.0, 0.0, 0.0)), size=(1.0, 1.0, 1.0))
     return ObstacleSpec(name=e.name, pose=Pose(e.vector("position", (None, None, top + size[2] / 2))),
                         size=size, rgba=e.colour(default.rgba))
 
 
-def _gripper(e: _Entity, home: tuple[float, float, float] | None) -> GripperSpec:
+def _gripper(e: SceneEntity, home: tuple[float, float, float] | None) -> GripperSpec:
     d = GripperSpec()
     if home is None:
         home = e.vector("position", d.home) if e.has_position() else d.home
     return GripperSpec(name=e.name, home=home, finger_friction=e.friction(d.finger_friction))
 
 
-def _camera(e: _Entity, table: TableSpec) -> CameraSpec:
+def _camera(e: SceneEntity, table: TableSpec) -> CameraSpec:
     d = CameraSpec()
     look_at = (table.pose.position[0], table.pose.position[1], table.top_z)
     return CameraSpec(name=e.name, position=e.vector("position", d.position), look_at=look_at)

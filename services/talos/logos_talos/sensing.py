@@ -114,6 +114,10 @@ class Layout:
                 entity=self.entity[spec.name], centre=centre, rot=rot.reshape(3, 3), approach=approach,
             )
         self.obstacles = {o.name: self.entity[o.name] for o in scene.obstacles}
+        #: the domain bodies by name, and the qpos address of each joint their kinds report.
+        self.bodies = {b.name: b for b in scene.bodies}
+        kinds = self.skills.bodies
+        self.body_joints = {j: int(model.joint(j).qposadr[0]) for b in scene.bodies for j in kinds[b.kind].joints(b)}
         self.types = scene.entity_types()
 
     # ------------------------------------------------------------------ direct state reads (exact)
@@ -254,7 +258,7 @@ def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
     mujoco.mj_forward(layout.model, data)
     contacts = Contacts(layout, data)
     poses: dict[str, BodyPose] = {}
-    for name in (layout.scene.gripper.name, *layout.blocks, *layout.bins, *layout.obstacles):
+    for name in (layout.scene.gripper.name, *layout.blocks, *layout.bins, *layout.obstacles, *layout.bodies):
         body = layout.model.body(name).id
         poses[name] = BodyPose(
             position=tuple(float(v) for v in data.xpos[body]),
@@ -267,4 +271,5 @@ def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
         gripper_opening=layout.opening(data),
         contacts=contacts.entity_pairs(layout),
         tool_position=tuple(float(v) for v in layout.tool(data)),
+        joints={name: float(data.qpos[a]) for name, a in layout.body_joints.items()},
     )

@@ -6,9 +6,11 @@ A domain's module (``logos_talos.skills.<domain>``) makes one `SkillSet` and reg
   senses=...)``: the parameter types in the schema's order, the simulated-time budget in seconds, and
   the predicates whose facts show the skill's effect (what the monitor compares after the step);
 - a **sensor** per predicate, with ``@SKILLS.sensor(predicate)``: a function of a `Percept` that
-  derives the ground facts of that predicate from the physics.
+  derives the ground facts of that predicate from the physics;
+- a **body kind** per Concept whose entities are bodies the gantry world does not build itself, with
+  ``@SKILLS.body(concept)`` on a `logos_talos.bodies.BodyKind` subclass.
 
-A skill set may import other domains' sets (their skills, sensors and parameter kinds come along, and
+A skill set may import other domains' sets (their skills, sensors, body kinds and parameter kinds come along, and
 its own registrations take precedence). `skills_for(domain)` imports the domain's module and returns
 its set; `check_domain` compares a domain model with it, so every schema has a skill, every skill a
 schema, every predicate a sensor.
@@ -27,6 +29,7 @@ from logos_shared.facts import Fact
 
 if TYPE_CHECKING:
     from logos_shared.world import Step
+    from logos_talos.bodies import BodyKind
     from logos_talos.controllers import Runner
     from logos_talos.sensing import Percept
 
@@ -67,6 +70,7 @@ class SkillSet:
         self.imports = tuple(imports)
         self._skills: dict[str, Skill] = {}
         self._sensors: dict[str, Sensor] = {}
+        self._bodies: dict[str, BodyKind] = {}
         self._kinds = dict(kinds or {})
         REGISTRY[domain] = self
 
@@ -93,6 +97,18 @@ class SkillSet:
 
         return register
 
+    def body(self, concept: str) -> Callable[[type[BodyKind]], type[BodyKind]]:
+        """Register the decorated `BodyKind` subclass as the kind of body of ``concept``'s entities."""
+
+        def register(cls: type[BodyKind]) -> type[BodyKind]:
+            if concept in self._bodies:
+                raise ValueError(f"{cls.__module__}: concept {concept!r} has two body kinds")
+            cls.concept = concept
+            self._bodies[concept] = cls()
+            return cls
+
+        return register
+
     def _merged(self, attr: str) -> dict:
         """One of the registries with those of the imported sets under it (own entries win)."""
         out: dict = {}
@@ -108,6 +124,11 @@ class SkillSet:
     @property
     def sensors(self) -> dict[str, Sensor]:
         return self._merged("_sensors")
+
+    @property
+    def bodies(self) -> dict[str, BodyKind]:
+        """Concept -> the kind of body its entities are."""
+        return self._merged("_bodies")
 
     @property
     def kinds(self) -> dict[str, tuple[str, ...]]:
@@ -173,4 +194,8 @@ def check_domain(model: DomainModel, skills: SkillSet, source: str = "the domain
         for predicate in skill.senses:
             if predicate not in sensors:
                 problems.append(f"skill {name} in {skill.module} senses {predicate}, which has no sensor")
+    types = {t.name for t in model.types}
+    for concept, kind in sorted(skills.bodies.items()):
+        if concept not in types:
+            problems.append(f"body kind {concept} in {type(kind).__module__} is no type of {source}")
     return problems
