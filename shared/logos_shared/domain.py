@@ -107,3 +107,24 @@ class Goal(msgspec.Struct, frozen=True):
 
     facts: tuple[Fact, ...] = ()
     facts_not: tuple[Fact, ...] = ()
+
+    @classmethod
+    def parse(cls, text: str) -> Goal:
+        """A formal goal: facts separated by ';' or ' and ', each ``pred(a, b)``; ``not pred(...)`` negates.
+
+        Raises ``ValueError`` on a part that is not a fact, or on no fact at all."""
+        facts, negated = [], []
+        for part in text.replace(" and ", ";").split(";"):
+            part = part.strip()
+            if not part:
+                continue
+            if part.startswith("not "):
+                negated.append(Fact.parse(part[4:]))
+            else:
+                facts.append(Fact.parse(part))
+        if not facts and not negated:
+            raise ValueError(f"no fact in goal {text!r}")
+        return cls(facts=tuple(facts), facts_not=tuple(negated))
+
+    def __str__(self) -> str:
+        return "; ".join([*map(str, self.facts), *(f"not {f}" for f in self.facts_not)])

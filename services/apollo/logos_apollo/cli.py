@@ -110,9 +110,9 @@ def cmd_ontology_load(args, out: Output) -> int:
 
 
 def _scenarios():
-    from logos_apollo.demo import SCENARIOS
+    from logos_shared.scenarios import all_scenarios
 
-    return SCENARIOS
+    return all_scenarios()
 
 
 def _bus():
@@ -122,9 +122,9 @@ def _bus():
 
 
 def cmd_demo(args, out: Output) -> int:
-    from logos_apollo.demo import SCENARIOS, Demo
+    from logos_apollo.demo import Demo
 
-    scenario = SCENARIOS[args.scenario]
+    scenario = _scenarios()[args.scenario]
     ok = Demo(load_config(), out, use_language=not args.formal).run(scenario)
     if ok:
         out.say(f"[bold green]scenario {scenario.name}: success[/]")

@@ -9,7 +9,6 @@ from collections.abc import Callable
 from logos_shared.bus import Bus
 from logos_shared.domain import Goal
 from logos_shared.errors import NoSuchService, Timeout
-from logos_shared.facts import Fact
 from logos_shared.messages import sophia
 
 FINAL_STAGES = ("recorded",)
@@ -18,19 +17,8 @@ WATCH_S = 0.5
 
 
 def parse_goal(text: str) -> Goal:
-    """A formal goal: facts separated by ';' or ' and ', each ``pred(a, b)``; ``not pred(...)`` negates."""
-    facts, negated = [], []
-    for part in text.replace(" and ", ";").split(";"):
-        part = part.strip()
-        if not part:
-            continue
-        if part.startswith("not "):
-            negated.append(Fact.parse(part[4:]))
-        else:
-            facts.append(Fact.parse(part))
-    if not facts and not negated:
-        raise ValueError(f"no fact in goal {text!r}")
-    return Goal(facts=tuple(facts), facts_not=tuple(negated))
+    """A formal goal (see `Goal.parse`)."""
+    return Goal.parse(text)
 
 
 class GoalFollower:

@@ -1,12 +1,10 @@
-"""`logos demo`: the pick-and-place scenarios end to end, through all six processes."""
+"""`logos demo`: a domain's scenarios (`logos_shared.scenarios`) end to end, through all six processes."""
 
 from __future__ import annotations
 
-import dataclasses
 import time
-from dataclasses import dataclass
 
-from logos_apollo.client import GoalFollower, parse_goal
+from logos_apollo.client import GoalFollower
 from logos_apollo.domains import load_checked
 from logos_apollo.output import Output
 from logos_apollo.supervisor import Supervisor
@@ -18,63 +16,12 @@ from logos_shared.errors import LogosError
 from logos_shared.graph import GraphChange
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import sophia, talos
+from logos_shared.scenarios import Scenario, all_scenarios
 from logos_shared.topology import service
 from logos_shared.world import Step
 
-PILLAR = records.EntityView(
-    uuid="6f1d2c3b-4a5e-4f60-8b7c-9d0e1f2a3b4c", name="pillar", kind="Obstacle",
-    description="A tall pillar standing between the red block and the bin.",
-    position=(0.025, -0.025, 0.525), size=(0.08, 0.08, 0.25), colour="grey",
-)
-"""The obstacle of the obstacle scenario."""
-
 GOAL_TIMEOUT_S = 120.0
 TALOS_EXIT_TIMEOUT_S = 30.0
-
-
-@dataclass
-class Scenario:
-    name: str
-    summary: str
-    request: str
-    formal: str
-    expect_achieved: bool = True
-    disturbance: talos.Disturb | None = None
-    """Armed in talos before the goal: it fires right after the step it names, whatever the timing."""
-    domain: str = "pick_and_place"
-    setup: str = ""
-    """A formal goal achieved first, through the physics (the start the scenario needs: a tower to take apart)."""
-    expect: str = ""
-    """Formal facts talos's observation must show at the end, beside sophia's "achieved"."""
-
-
-REACHED_RED_BLOCK = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
-"""The step after which the gripper is at the red block."""
-
-
-SCENARIOS = {
-    s.name: s for s in (
-        Scenario("pick-and-place", "the seed scenario", "put the red block in the bin", "in(red_block, target_bin)"),
-        Scenario("obstacle", "a tall obstacle between block and bin: the direct move collides in rehearsal",
-                 "put the red block in the bin", "in(red_block, target_bin)"),
-        Scenario("surprise", "the block is pushed elsewhere on the table when the gripper has reached it",
-                 "put the red block in the bin", "in(red_block, target_bin)",
-                 disturbance=talos.Disturb(after=REACHED_RED_BLOCK,
-                                           push=talos.Push(body="red_block", displacement=(0.12, 0.0)))),
-        Scenario("tower", "the Sussman anomaly: with the green block on the red one, build red on blue on green",
-                 "put the red block on the blue block and the blue block on the green block",
-                 "on(red_block, blue_block); on(blue_block, green_block)",
-                 setup="on(green_block, red_block)", expect="on(red_block, blue_block); on(blue_block, green_block)"),
-        Scenario("fill-bin", "every block into the bin, side by side", "put all the blocks in the bin",
-                 "in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)",
-                 expect="in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)"),
-        Scenario("impossible", "a goal no process can cause", "put the table in the bin",
-                 "in(table, target_bin)", expect_achieved=False),
-        Scenario("service-down", "talos stops mid-plan, then comes back", "put the red block in the bin",
-                 "in(red_block, target_bin)", expect_achieved=False,
-                 disturbance=talos.Disturb(after=talos.AfterStep(), stop=True)),
-    )
-}
 
 
 class Demo:
@@ -101,24 +48,36 @@ class Demo:
         loaded = load_checked(bus, scenario.domain, reason="demo: ontology load")
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
-        self._set_obstacle(bus, scenario.name == "obstacle", loaded.change)
+        self._set_entities(bus, scenario, loaded.change)
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 
-    def _set_obstacle(self, bus: Bus, present: bool, domain: GraphChange) -> None:
-        wall, is_a = records.entity_records(PILLAR, records.uuids_by_name(domain.upsert_nodes, "Concept"))
-        if present:
-            change = GraphChange(upsert_nodes=(wall,), upsert_rels=is_a)
-            self.out.say("placed a 25 cm pillar between the red block and the bin")
-        else:
+    def _set_entities(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
+        """Add the scenario's own bodies to the HCG, and remove those other scenarios added."""
+        concepts = records.uuids_by_name(domain.upsert_nodes, "Concept")
+        wanted = {e.uuid for e in scenario.entities}
+        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in wanted}
+        nodes, rels = [], []
+        for entity in scenario.entities:
+            node, is_a = records.entity_records(entity, concepts)
+            nodes.append(node)
+            rels += is_a
+            self.out.say(f"placed {entity.name}: {entity.description}")
+        stale, stale_rels = [], []
+        for uuid, entity in others.items():
             try:
-                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=PILLAR.uuid))
+                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=uuid))
             except LogosError:
-                return
-            change = GraphChange(delete_nodes=(PILLAR.uuid,), delete_rels=is_a)
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="demo: obstacle"), timeout=30)
+                continue
+            stale.append(uuid)
+            stale_rels += records.entity_records(entity, concepts)[1]
+        if not nodes and not stale:
+            return
+        change = GraphChange(upsert_nodes=tuple(nodes), upsert_rels=tuple(rels), delete_nodes=tuple(stale),
+                             delete_rels=tuple(stale_rels))
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
         if isinstance(reply, hcg.Rejected):
-            raise LogosError(f"the obstacle change was rejected: {reply.violations[0].message}")
+            raise LogosError(f"the scenario's bodies were rejected: {reply.violations[0].message}")
 
     def goal_for(self, bus: Bus, scenario: Scenario) -> Goal:
         if self.use_language and bus.alive("hermes"):
@@ -127,54 +86,63 @@ class Demo:
             goal = understand(bus, scenario.request, self.out)
             if goal is not None:
                 return goal
-        self.out.say(f"goal (formal): {scenario.formal}")
-        return parse_goal(scenario.formal)
+        self.out.say(f"goal (formal): {scenario.goal}")
+        return scenario.goal
 
     # running -----------------------------------------------------------------------------------
     def run(self, scenario: Scenario) -> bool:
         self.ensure_running()
         with Bus(self.config.bus) as bus:
             self.prepare(bus, scenario)
-            if scenario.setup and not self._set_up(bus, scenario):
-                return False
+            for setup in scenario.setup:
+                if not self._set_up(bus, setup):
+                    return False
             self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
             self.out.say(f'request: "{scenario.request}"')
             goal = self.goal_for(bus, scenario)
-            if scenario.disturbance is not None:
-                bus.call(talos.DISTURB, scenario.disturbance, timeout=30)
-            outcome = self._follow(bus, goal, scenario)
-            if scenario.name == "service-down":
-                return self._after_talos_restart(bus, goal, outcome)
-            if not scenario.expect_achieved:
+            disturbance = scenario.disturbance
+            if disturbance is not None:
+                bus.call(talos.DISTURB, disturbance, timeout=30)
+            outcome = self._follow(bus, goal, scenario.request, disturbance)
+            if disturbance is not None and disturbance.stop:
+                if not self._after_talos_restart(bus, outcome):
+                    return False
+                outcome = self._follow(bus, goal, scenario.request)
+            if not scenario.expect.achieved:
                 return outcome == "failed"
-            return outcome == "achieved" and self._physics_shows(bus, scenario.expect)
+            return outcome == "achieved" and self._physics_shows(bus, scenario)
 
-    def _set_up(self, bus: Bus, scenario: Scenario) -> bool:
-        """Achieve the scenario's starting state through the physics."""
-        self.out.say(f"[bold]setting up[/]: {scenario.setup}")
-        setup = dataclasses.replace(scenario, request=scenario.setup, disturbance=None)
-        if self._follow(bus, parse_goal(scenario.setup), setup) != "achieved":
-            self.out.error(f"the set-up {scenario.setup} was not achieved")
+    def _set_up(self, bus: Bus, setup: Goal) -> bool:
+        """Achieve one of the scenario's starting states through the physics."""
+        self.out.say(f"[bold]setting up[/]: {setup}")
+        if self._follow(bus, setup, str(setup)) != "achieved":
+            self.out.error(f"the set-up {setup} was not achieved")
             return False
-        return self._physics_shows(bus, scenario.setup)
+        return self._shows(bus, setup.facts, {})
 
-    def _physics_shows(self, bus: Bus, expect: str) -> bool:
-        """Talos's observation holds every fact of ``expect`` (nothing to check when empty)."""
-        if not expect:
+    def _physics_shows(self, bus: Bus, scenario: Scenario) -> bool:
+        return self._shows(bus, scenario.expect.facts, scenario.expect.joints)
+
+    def _shows(self, bus: Bus, facts, joints) -> bool:
+        """Talos's observation holds every fact and has every joint in its range."""
+        if not facts and not joints:
             return True
-        observed = set(bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state.facts)
-        missing = [f for f in parse_goal(expect).facts if f not in observed]
+        state = bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state
+        missing = [str(f) for f in facts if f not in state.facts]
+        missing += [f"{name} in [{r.min}, {r.max}] (it is at {state.joints.get(name)})"
+                    for name, r in joints.items() if name not in state.joints or not r.holds(state.joints[name])]
         if missing:
-            self.out.error("the physics does not show " + ", ".join(map(str, missing)))
+            self.out.error("the physics does not show " + ", ".join(missing))
             return False
-        self.out.say("the physics shows " + ", ".join(map(str, parse_goal(expect).facts)))
+        shown = [*map(str, facts), *(f"{name} at {state.joints[name]:.3f}" for name in joints)]
+        self.out.say("the physics shows " + ", ".join(shown))
         return True
 
-    def _follow(self, bus: Bus, goal: Goal, scenario: Scenario) -> str:
+    def _follow(self, bus: Bus, goal: Goal, request: str, disturbance: talos.Disturb | None = None) -> str:
         outcome = "unknown"
-        disturbance, fired = scenario.disturbance, False
+        fired = False
         with GoalFollower(bus) as follower:
-            goal_id = follower.achieve(goal, request=scenario.request)
+            goal_id = follower.achieve(goal, request=request)
             self.out.data({"goal_id": goal_id})
             for event in follower.events(GOAL_TIMEOUT_S):
                 self.show(event)
@@ -209,7 +177,9 @@ class Demo:
             text += ": " + ", ".join(map(str, event.facts))
         self.out.say(f"[{colour}]{event.stage:>10}[/] {text}")
 
-    def _after_talos_restart(self, bus: Bus, goal: Goal, outcome: str) -> bool:
+    def _after_talos_restart(self, bus: Bus, outcome: str) -> bool:
+        """Talos stopped mid-plan: sophia must have reported the goal failed; then talos is restarted and
+        rebuilds the world from the HCG."""
         if outcome != "failed":
             self.out.error("sophia did not report the failure of talos")
             return False
@@ -222,8 +192,7 @@ class Demo:
         self.supervisor.restart_service(service("talos"), bus)
         self.out.say("talos restarted")
         bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
-        again = self._follow(bus, goal, SCENARIOS["pick-and-place"])
-        return again == "achieved"
+        return True
 
 
 def _after(step: talos.AfterStep, event: sophia.Progress) -> bool:
