@@ -104,3 +104,18 @@ def test_imported_skills_come_along_and_own_ones_win():
 def test_a_domain_without_a_skill_module_is_a_clear_error():
     with pytest.raises(NoSkills, match="no skill module for the domain 'nowhere'"):
         skills_for("nowhere")
+
+
+@pytest.mark.parametrize("name", domain_names())
+def test_every_domains_default_scene_builds_in_its_state(name):
+    """The scene of each domain builds with every entity simulated, nothing in one place, and the physics
+    senses exactly the initial state the domain's scene declares."""
+    from logos_talos.placement import placement_problems
+    from logos_talos.scene_from_graph import graph_scene
+
+    change = load_domain(default_domain_path(name))
+    built = graph_scene(change.upsert_nodes, change.upsert_rels)
+    assert built.scene.domain == name and built.ignored == ()
+    assert placement_problems(built.scene) == []
+    model = records.domain_model(change.upsert_nodes, change.upsert_rels, name)
+    assert set(World(built.scene).observe().facts) == set(model.facts)
