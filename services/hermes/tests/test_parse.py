@@ -63,10 +63,17 @@ def test_alternatives_are_reported(parser):
     assert any(a.rejected_because for a in result.alternatives[1:])
 
 
-def test_templates_are_data_for_every_domain_predicate(domain_model, world):
-    predicates = {p.name for p in domain_model.predicates}
+def test_templates_are_data_for_every_domain_predicate(world):
+    from logos_shared.domains import domain_names
+    from logos_shared.ontology import default_domain_path, load_domain
+    from logos_shared.records import domain_model
+
+    predicates = set()
+    for name in domain_names():  # the words are every domain's, merged
+        change = load_domain(default_domain_path(name))
+        predicates |= {p.name for p in domain_model(change.upsert_nodes, change.upsert_rels, name).predicates}
     assert world.words.goals
-    assert {t.predicate for t in world.words.goals} <= predicates | {"on"}
+    assert {t.predicate for t in world.words.goals} <= predicates
     for t in world.words.goals:
         assert t.descriptions and set(t.args) <= {r.name for r in t.roles}
 
