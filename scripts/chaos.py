@@ -38,7 +38,8 @@ GOALS = [("red_block", "target_bin"), ("blue_block", "target_bin"), ("green_bloc
 
 def _env(home: Path) -> dict[str, str]:
     return {"LOGOS_HOME": str(home), "LOGOS_ZENOH_ENDPOINT": f"tcp/127.0.0.1:{free_port()}",
-            "LOGOS_NEO4J_PORT": str(free_port()), "LOGOS_NEO4J_HEAP": "512m", "LOGOS_CALL_TIMEOUT": "30"}
+            "LOGOS_NEO4J_PORT": str(free_port()), "LOGOS_NEO4J_HEAP": "512m", "LOGOS_CALL_TIMEOUT": "30",
+            "LOGOS_UI_PORT": str(free_port())}
 
 
 def raw_call(bus, endpoint, fields: dict, timeout: float = 60.0):

@@ -30,7 +30,8 @@ def user_env(home: Path, **extra: str) -> dict[str, str]:
     for key in ("LOGOS_NEO4J_URI", "LOGOS_NEO4J_PASSWORD"):
         env.pop(key, None)
     env.update(LOGOS_HOME=str(home), LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
-               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", **extra)
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", LOGOS_UI_PORT=str(free_port()))
+    env.update(extra)
     return env
 
 
@@ -42,6 +43,7 @@ def stack_env(tmp_path_factory) -> dict[str, str]:
         "LOGOS_HOME": str(home),
         "LOGOS_ZENOH_ENDPOINT": f"tcp/127.0.0.1:{free_port()}",
         "LOGOS_NEO4J_PORT": str(free_port()),
+        "LOGOS_UI_PORT": str(free_port()),
         "LOGOS_NEO4J_HEAP": "384m",
         # a shared 2-core machine can be slow; the suite tests behaviour, not speed
         "LOGOS_CALL_TIMEOUT": "30",

@@ -44,3 +44,13 @@ def test_embedded_auth_needs_the_generated_password(tmp_path):
     secret.mkdir(parents=True)
     (secret / "password").write_text("s3cret\n")
     assert config.neo4j_auth() == ("neo4j", "s3cret")
+
+
+def test_the_dashboard_port_from_file_then_environment(tmp_path):
+    assert load_config(environ={"LOGOS_HOME": str(tmp_path)}).ui.origin == "http://127.0.0.1:8765"
+    (tmp_path / "logos.toml").write_text("[ui]\nport = 9000\n")
+    assert load_config(environ={"LOGOS_HOME": str(tmp_path)}).ui.port == 9000
+    assert load_config(environ={"LOGOS_HOME": str(tmp_path), "LOGOS_UI_PORT": "9001"}).ui.origin == "http://127.0.0.1:9001"
+    (tmp_path / "logos.toml").write_text("[ui]\nport = 70000\n")
+    with pytest.raises(ConfigError, match=r"\$.ui.port"):
+        load_config(environ={"LOGOS_HOME": str(tmp_path)})

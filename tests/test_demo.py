@@ -35,7 +35,7 @@ def user(tmp_path_factory):
         env.pop(key, None)
     env.update(LOGOS_HOME=str(tmp_path_factory.mktemp("demo-home")),
                LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
-               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m",
+               LOGOS_NEO4J_PORT=str(free_port()), LOGOS_NEO4J_HEAP="384m", LOGOS_UI_PORT=str(free_port()),
                LOGOS_CALL_TIMEOUT="30")  # a shared machine can be slow; the tests check behaviour, not speed
     yield env
     logos(env, "down")

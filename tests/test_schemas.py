@@ -14,10 +14,11 @@ from logos_shared.messages import endpoints, json_schema
 from logos_shared.messages.base import SCHEMA_VERSION, Error, ErrorCode, HealthReply, HealthRequest
 
 
-SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes"}
+SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes", "dashboard"}
 """Every process but apollo (the command line) is a service on the bus."""
 
 ENDPOINT_KEYS = {
+    "logos/dashboard/health",
     "logos/hcg-store/commit", "logos/hcg-store/find_causes", "logos/hcg-store/get_current_state",
     "logos/hcg-store/get_concepts", "logos/hcg-store/get_domain_model", "logos/hcg-store/get_entities",
     "logos/hcg-store/get_neighbourhood",

@@ -29,6 +29,7 @@ def user_env(tmp_path, neo4j_server, config):
     env.update(
         LOGOS_HOME=str(tmp_path),
         LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
+        LOGOS_UI_PORT=str(free_port()),
         LOGOS_NEO4J_URI=config.neo4j_uri,
         LOGOS_NEO4J_PASSWORD=config.neo4j_auth()[1],
     )

@@ -104,7 +104,7 @@ def main() -> int:
 
     home = tempfile.mkdtemp(prefix="logos-loop-")
     os.environ.update(LOGOS_HOME=home, LOGOS_ZENOH_ENDPOINT=f"tcp/127.0.0.1:{free_port()}",
-                      LOGOS_NEO4J_PORT=str(free_port()), LOGOS_TALOS_RECORD="0")
+                      LOGOS_NEO4J_PORT=str(free_port()), LOGOS_UI_PORT=str(free_port()), LOGOS_TALOS_RECORD="0")
     config = load_config()
     supervisor = Supervisor(config)
     print("starting the stack …", flush=True)

@@ -7,7 +7,8 @@ health), calls only the (service, verb) pairs in `calls`, publishes only its `pu
 receives only its `subscribes` topics, and declares liveliness tokens only under its own name.
 
 The credentials of every role are generated on first use into ``<home>/bus/users`` (one
-``user:password`` a line, mode 600, the home mode 700), so each home has its own.
+``user:password`` a line, mode 600, the home mode 700), so each home has its own; so is the web
+dashboard's token, in ``<home>/ui/token``.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from pathlib import Path
 import msgspec
 
 from logos_shared import keys
+from logos_shared.config import Config
 
 ANY_VERB = "*"
 """In `Role.calls`: every verb the service has (from its message module), health included."""
@@ -46,8 +48,9 @@ _HCG_READS = ("get_node", "get_neighbourhood", "find_causes", "get_requirements"
 ROLES: tuple[Role, ...] = (
     Role("validator", serves=("validator",)),
     Role("hcg-store", serves=("hcg-store",), calls=(("validator", "validate_change"),),
-         publishes=("hcg/changes",)),
-    Role("talos", serves=("talos",), calls=(("hcg-store", "get_entities"),), publishes=("world/states",)),
+         publishes=("hcg/changes", "hcg/rejections")),
+    Role("talos", serves=("talos",), calls=(("hcg-store", "get_entities"),),
+         publishes=("world/states", "world/frames")),
     Role("hermes", serves=("hermes",),
          calls=tuple(("hcg-store", v) for v in ("search", "get_entities", "get_concepts", "get_domain_model")),
          subscribes=("hcg/changes",)),
@@ -55,13 +58,19 @@ ROLES: tuple[Role, ...] = (
          calls=(*(("hcg-store", v) for v in (*_HCG_READS, "commit")),
                 ("talos", "execute"), ("talos", "simulate"), ("talos", "observe")),
          publishes=("sophia/progress",), subscribes=("hcg/changes", "world/states")),
+    Role("dashboard",
+         calls=(*(("hcg-store", v) for v in (*_HCG_READS, "get_concepts")),
+                *(("sophia", v) for v in ("achieve", "get_goal", "explain_step", "explain_order")),
+                ("hermes", ANY_VERB), ("talos", "observe")),
+         subscribes=("sophia/progress", "hcg/changes", "hcg/rejections", "world/states", "world/frames")),
     Role(OPERATOR,
          calls=(("hcg-store", ANY_VERB), ("sophia", ANY_VERB), ("hermes", ANY_VERB), ("validator", "health"),
+                ("dashboard", "health"),
                 *(("talos", v) for v in ("observe", "reset", "load_scene", "push", "disturb", "check_domain",
                                          "health"))),
-         subscribes=("sophia/progress", "hcg/changes", "world/states")),
+         subscribes=("sophia/progress", "hcg/changes", "hcg/rejections", "world/states", "world/frames")),
 )
-"""The roles of a LOGOS deployment: the five services and the operator."""
+"""The roles of a LOGOS deployment: the five services, the dashboard and the operator."""
 
 
 def load_roles(extra: str = "") -> tuple[Role, ...]:
@@ -210,3 +219,26 @@ def read_credentials(users_file: Path) -> dict[str, str]:
         if sep and name not in table:
             table[name] = password
     return table
+
+
+# the dashboard's token -----------------------------------------------------------------------
+def ui_token(home: Path) -> str:
+    """The home's dashboard token, generated (mode 600) on first use; concurrent first uses agree."""
+    path = private_folder(home / "ui") / "token"
+    if not path.exists():
+        tmp = path.with_name(f".token.{os.getpid()}.tmp")
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        with os.fdopen(fd, "w") as out:
+            out.write(secrets.token_urlsafe(32) + "\n")
+        try:
+            os.link(tmp, path)
+        except FileExistsError:
+            pass  # another process made it first: use that one
+        finally:
+            tmp.unlink()
+    return path.read_text().strip()
+
+
+def dashboard_url(config: Config) -> str:
+    """The address that opens the dashboard of this home (it carries the home's UI token)."""
+    return f"{config.ui.origin}/?token={ui_token(config.home_path)}"

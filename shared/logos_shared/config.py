@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Annotated
 
 import msgspec
 
@@ -52,6 +53,16 @@ class MilvusConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     collection: str = "hcg_nodes"
 
 
+class UiConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The web dashboard: it listens on 127.0.0.1 at this port."""
+
+    port: Annotated[int, msgspec.Meta(ge=1, le=65535)] = 8765
+
+    @property
+    def origin(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+
 class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Everything a LOGOS process needs to find its peers and stores."""
 
@@ -59,6 +70,7 @@ class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     bus: BusConfig = BusConfig()
     neo4j: Neo4jConfig = Neo4jConfig()
     milvus: MilvusConfig = MilvusConfig()
+    ui: UiConfig = UiConfig()
 
     @property
     def home_path(self) -> Path:
@@ -105,6 +117,7 @@ _ENV: dict[str, tuple[str, str, type]] = {
     "LOGOS_NEO4J_HEAP": ("neo4j", "heap", str),
     "LOGOS_NEO4J_AUTH": ("neo4j", "auth", bool),
     "LOGOS_MILVUS_URI": ("milvus", "uri", str),
+    "LOGOS_UI_PORT": ("ui", "port", int),
 }
 
 

@@ -29,6 +29,7 @@ SERVICES: tuple[ServiceSpec, ...] = (
     ServiceSpec("talos", "logos_talos.node", "the MuJoCo world: execute, simulate, observe"),
     ServiceSpec("hermes", "logos_hermes.node", "language: parse requests, explain proofs"),
     ServiceSpec("sophia", "logos_sophia.node", "planner, executor and imagination loop"),
+    ServiceSpec("dashboard", "logos_dashboard.node", "the web dashboard, on loopback behind the home's UI token"),
 )
 """In start order: each service's dependencies come before it."""
 

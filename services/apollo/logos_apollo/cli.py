@@ -10,8 +10,10 @@ import msgspec
 
 from logos_apollo.output import Output
 from logos_apollo.supervisor import Component, Supervisor
+from logos_shared.access import dashboard_url
 from logos_shared.config import ConfigError, load_config
 from logos_shared.errors import LogosError
+from logos_shared.messages import dashboard
 
 EXIT_OK = 0
 EXIT_FAILED = 1
@@ -23,8 +25,14 @@ _STATE_STYLE = {
 }
 
 
+def _dashboard(config, names: list[str]) -> str | None:
+    """The dashboard's address with this home's token, when the run has a dashboard."""
+    return dashboard_url(config) if dashboard.SERVICE in names else None
+
+
 def cmd_up(args, out: Output) -> int:
-    sup = Supervisor(load_config())
+    config = load_config()
+    sup = Supervisor(config)
 
     started = []
 
@@ -35,14 +43,19 @@ def cmd_up(args, out: Output) -> int:
     state = sup.up(progress)
     out.say(f"LOGOS is up; logs in {state.run_dir}" if started else
             f"LOGOS is already running, nothing had stopped; logs in {state.run_dir}")
-    out.data(state)
+    url = _dashboard(config, [c.name for c in state.components if not c.stopped])
+    if url:
+        out.say(f"dashboard: {url}")
+    out.data({**msgspec.to_builtins(state), "dashboard": url})
     return EXIT_OK
 
 
 def cmd_status(args, out: Output) -> int:
-    sup = Supervisor(load_config())
+    config = load_config()
+    sup = Supervisor(config)
     statuses = sup.status()
-    out.data({"components": statuses})
+    url = _dashboard(config, [s.name for s in statuses if s.state == "running"])
+    out.data({"components": statuses, "dashboard": url})
     if not statuses:
         out.say("LOGOS is not running (no run recorded); start it with 'logos up'")
         return EXIT_UNAVAILABLE
@@ -51,6 +64,8 @@ def cmd_status(args, out: Output) -> int:
         for s in statuses
     ]
     out.table("LOGOS components", ["component", "state", "pid", "version", "detail"], rows)
+    if url:
+        out.say(f"dashboard: {url}")
     if all(s.state in ("stopped", "external") for s in statuses):
         return EXIT_UNAVAILABLE
     healthy = all(s.state in ("running", "external") for s in statuses)

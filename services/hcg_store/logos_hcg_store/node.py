@@ -49,7 +49,7 @@ class HcgStoreNode(Node):
         store.ensure_schema()
         self.index = SemanticIndex(self.config.milvus_uri, self.config.milvus.collection, UniversalSentenceEncoder(),
                                    store.ontology)
-        self.hcg = HcgService(store, self.index, self._validate, lambda ev: self.bus.publish(msg.CHANGES, ev),
+        self.hcg = HcgService(store, self.index, self._validate, self._publish,
                               ReindexJournal(self.config.home_path / "hcg-store" / "reindex-pending"))
         # a commit cut short after its Neo4j transaction (a crash, a kill) left Milvus behind: catch up
         recovered = self.hcg.recover()
@@ -86,6 +86,9 @@ class HcgStoreNode(Node):
                 raise Unavailable(f"Milvus at {self.config.milvus_uri} failed: {exc}", store="milvus") from exc
 
         return super().serve(endpoint, guarded)
+
+    def _publish(self, event: msg.ChangeEvent | msg.ChangeRejected) -> None:
+        self.bus.publish(msg.CHANGES if isinstance(event, msg.ChangeEvent) else msg.REJECTIONS, event)
 
     def _validate(self, change: GraphChange, neighbourhood: Neighbourhood) -> ValidationReport:
         try:

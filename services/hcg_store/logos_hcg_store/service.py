@@ -49,7 +49,7 @@ class HcgService:
     """The Hybrid Causal Graph: Neo4j for structure, Milvus for meaning, kept in agreement."""
 
     def __init__(self, store: GraphStore, index: SemanticIndex, validate: Validate,
-                 publish: Callable[[msg.ChangeEvent], None], journal: ReindexJournal | None = None) -> None:
+                 publish: Callable[[msg.ChangeEvent | msg.ChangeRejected], None], journal: ReindexJournal | None = None) -> None:
         self.store = store
         self.index = index
         self.validate = validate
@@ -82,6 +82,8 @@ class HcgService:
             neighbourhood = self.store.commit_context(change)
             report = self.validate(change, neighbourhood)
             if not report.conforms:
+                self.publish(msg.ChangeRejected(violations=report.violations, reason=reason,
+                                                nodes=len(change.upsert_nodes), rels=len(change.upsert_rels)))
                 return msg.Rejected(violations=report.violations)
             change_id = str(uuid_mod.uuid4())
             entry = None

@@ -28,10 +28,11 @@ from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
-from logos_shared.world import SceneSpec
+from logos_shared.world import SceneSpec, Step
 from logos_talos.scenarios import default_scene
 from logos_talos.placement import placement_problems
 from logos_talos.scene_from_graph import graph_scene
+from logos_talos.sensing import body_poses
 from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World
 
@@ -137,7 +138,7 @@ class TalosNode(Node):
         with self._lock:
             self._up()
             recorder = self._recording()
-            outcome = self.world.execute(req.step, recorder=recorder)
+            outcome = self.world.execute(req.step, recorder=recorder, tick=self._frames(req.step))
             armed = self._armed
             if armed is not None and armed.after.matches(req.step):
                 self._armed = None
@@ -147,6 +148,19 @@ class TalosNode(Node):
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
                 state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
         return msg.Executed(outcome=outcome)
+
+    def _frames(self, step: Step):
+        """A per-control-period callback that publishes the moving world on ``world/frames``."""
+        layout, period, last = self.world.layout, 1.0 / msg.FRAME_RATE, [float("-inf")]
+
+        def tick(data) -> None:
+            if data.time - last[0] >= period - 1e-9:
+                last[0] = float(data.time)
+                self.bus.publish(msg.WORLD_FRAMES, msg.WorldFrame(
+                    time=last[0], poses=body_poses(layout, data), gripper_opening=layout.opening(data),
+                    tool_position=tuple(float(v) for v in layout.tool(data)), step=step))
+
+        return tick
 
     def _fire(self, armed: msg.Disturb, outcome, recorder):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""

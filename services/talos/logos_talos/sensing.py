@@ -249,10 +249,8 @@ def derive_facts(layout: Layout, data: mujoco.MjData, contacts: Contacts) -> tup
     return tuple(sorted(facts))
 
 
-def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
-    """The observed state of ``data``; recomputes derived quantities (``mj_forward``), not the state."""
-    mujoco.mj_forward(layout.model, data)
-    contacts = Contacts(layout, data)
+def body_poses(layout: Layout, data: mujoco.MjData) -> dict[str, BodyPose]:
+    """The pose of the gripper and of every block, bin and obstacle, as ``data`` last computed them."""
     poses: dict[str, BodyPose] = {}
     for name in (layout.scene.gripper.name, *layout.blocks, *layout.bins, *layout.obstacles):
         body = layout.model.body(name).id
@@ -260,10 +258,17 @@ def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
             position=tuple(float(v) for v in data.xpos[body]),
             quaternion=tuple(float(v) for v in data.xquat[body]),
         )
+    return poses
+
+
+def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
+    """The observed state of ``data``; recomputes derived quantities (``mj_forward``), not the state."""
+    mujoco.mj_forward(layout.model, data)
+    contacts = Contacts(layout, data)
     return ObservedState(
         time=float(data.time),
         facts=derive_facts(layout, data, contacts),
-        poses=poses,
+        poses=body_poses(layout, data),
         gripper_opening=layout.opening(data),
         contacts=contacts.entity_pairs(layout),
         tool_position=tuple(float(v) for v in layout.tool(data)),

@@ -10,7 +10,7 @@ import msgspec
 
 from logos_shared.messages.base import SCHEMA_VERSION, Endpoint, Error, Topic
 
-SERVICE_MODULES = ("hcg_store", "validator", "talos", "sophia", "hermes")
+SERVICE_MODULES = ("hcg_store", "validator", "talos", "sophia", "hermes", "dashboard")
 
 
 def endpoints() -> list[Endpoint]:

@@ -203,6 +203,17 @@ class ChangeEvent(Message, tag="change_event"):
     reason: str = ""
 
 
+class ChangeRejected(Message, tag="change_rejected"):
+    """Published after every commit the validator refused (nothing was written): what was proposed
+    and each violation, so a watcher sees validation failures as they happen."""
+
+    violations: tuple[Violation, ...]
+    reason: str = ""
+    nodes: int = 0
+    """Nodes the refused change would have written."""
+    rels: int = 0
+
+
 HEALTH = health_endpoint(SERVICE)
 GET_NODE = Endpoint(SERVICE, "get_node", GetNode, NodeReply)
 GET_NEIGHBOURHOOD = Endpoint(SERVICE, "get_neighbourhood", GetNeighbourhood, Subgraph)
@@ -220,6 +231,7 @@ RESYNC = Endpoint(SERVICE, "resync", Resync, ResyncReply)
 COMMIT = Endpoint(SERVICE, "commit", Commit, Committed | Rejected)
 
 CHANGES = Topic("hcg/changes", ChangeEvent)
+REJECTIONS = Topic("hcg/rejections", ChangeRejected)
 
 Request = (
     GetNode | GetNeighbourhood | FindCauses | GetRequirements | GetCurrentState | GetDomainModel | GetEntities
@@ -231,4 +243,4 @@ ENDPOINTS = (
     HEALTH, GET_NODE, GET_NEIGHBOURHOOD, FIND_CAUSES, GET_REQUIREMENTS, GET_CURRENT_STATE, GET_DOMAIN_MODEL,
     GET_ENTITIES, GET_CONCEPTS, GET_PLAN, LIST_PLANS, QUERY, SEARCH, RESYNC, COMMIT,
 )
-TOPICS = (CHANGES,)
+TOPICS = (CHANGES, REJECTIONS)

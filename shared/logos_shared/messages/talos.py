@@ -17,7 +17,7 @@ import msgspec
 from logos_shared.domain import DomainModel
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
-from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
+from logos_shared.world import BodyPose, ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
 
 SERVICE = "talos"
 
@@ -169,6 +169,21 @@ class WorldSample(Message, tag="world_sample"):
     rollout_id: str = ""
 
 
+class WorldFrame(Message, tag="world_frame"):
+    """The moving world while a step executes: poses at most `FRAME_RATE` times a simulated second."""
+
+    time: float
+    """Simulated seconds."""
+    poses: dict[str, BodyPose]
+    gripper_opening: float
+    tool_position: tuple[float, float, float]
+    """The tool point, midway between the finger pads."""
+    step: Step | None = None
+
+
+FRAME_RATE = 25.0
+"""Frames a simulated second on ``world/frames``."""
+
 HEALTH = health_endpoint(SERVICE)
 EXECUTE = Endpoint(SERVICE, "execute", Execute, Executed)
 SIMULATE = Endpoint(SERVICE, "simulate", Simulate, Simulated)
@@ -180,9 +195,10 @@ CHECK_DOMAIN = Endpoint(SERVICE, "check_domain", CheckDomain, DomainChecked)
 DISTURB = Endpoint(SERVICE, "disturb", Disturb, Armed)
 
 WORLD_STATES = Topic("world/states", WorldSample)
+WORLD_FRAMES = Topic("world/frames", WorldFrame)
 
 Request = Execute | Simulate | Observe | Reset | LoadScene | Push | Disturb | CheckDomain
 Reply = Executed | Simulated | Observation | Armed | DomainChecked
 
 ENDPOINTS = (HEALTH, EXECUTE, SIMULATE, OBSERVE, RESET, LOAD_SCENE, PUSH, DISTURB, CHECK_DOMAIN)
-TOPICS = (WORLD_STATES,)
+TOPICS = (WORLD_STATES, WORLD_FRAMES)
