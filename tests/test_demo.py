@@ -441,6 +441,35 @@ def test_an_unsure_reading_is_confirmed_at_the_terminal(running):
     assert piped.returncode == 1 and "confirm with --yes" in piped.stderr
 
 
+def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(running):
+    """A person picks a numbered choice; a script gets the typed clarification with --json and runs the
+    command again with --choose; each answer goes to hermes as its follow-up message."""
+    from support.terminal import Terminal
+
+    request = "put the block in the bin"
+    asked = Terminal([sys.executable, "-m", "logos_apollo.cli", "plan", request], running)
+    asked.expect("choose 1-3")
+    listed = asked.output[asked.output.index("1. "):]
+    number = next(line.split(".")[0].strip() for line in listed.splitlines() if "(blue_block)" in line)
+    asked.type(number)
+    assert asked.finish() == 0, asked.output
+    assert "goal: in(blue_block, target_bin)" in asked.output and "rehearsal succeeded" in asked.output
+
+    scripted = logos(running, "--json", "plan", request)
+    assert scripted.returncode == 1
+    documents = [json.loads(line) for line in scripted.stdout.splitlines() if line.strip()]
+    question = next(d for d in documents if d.get("type") == "clarification")
+    assert set(question["candidates"]) == {"red_block", "blue_block", "green_block"}
+    assert question["words"] == "the block"
+
+    chosen = logos(running, "plan", request, "--choose", "green_block")
+    assert chosen.returncode == 0, chosen.stdout + chosen.stderr
+    assert "goal: in(green_block, target_bin)" in chosen.stdout
+    wrong = logos(running, "plan", request, "--choose", "camera")
+    assert wrong.returncode == 1 and "not one of the choices" in wrong.stderr
+    assert "Traceback" not in wrong.stderr + chosen.stderr
+
+
 def test_logos_plan_pddl_refuses_what_the_hcg_cannot_hold(running, tmp_path):
     domain = tmp_path / "switches.pddl"
     domain.write_text("""(define (domain switches)

@@ -11,7 +11,7 @@ import pytest
 
 from logos_hermes.evaluation import check, load_requests
 from logos_shared.domain import Goal
-from logos_shared.errors import Unavailable
+from logos_shared.errors import BadRequest, Unavailable
 from logos_shared.facts import Fact
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import hermes as msg
@@ -39,10 +39,24 @@ def parse(bus, text: str):
 
 
 def test_the_request_set_over_the_bus(bus, hermes):
-    entries = load_requests(REQUESTS)
-    assert len(entries) >= 40
+    entries = load_requests(REQUESTS, "tuning")
+    assert len(entries) >= 90
     failures = [f"{e['text']!r}: {p}" for e in entries if (p := check(e, parse(bus, e["text"])))]
     assert not failures, "\n".join(failures)
+
+
+def test_a_clarification_is_answered_by_the_typed_follow_up(bus, hermes):
+    text = "move the block"
+    asked = parse(bus, text)
+    assert isinstance(asked, msg.Clarification) and asked.words == "the block"
+    where = bus.call(msg.ANSWER, msg.Answer(utterance=text, choices=(msg.Choice("the block", "blue_block"),)),
+                     timeout=20)
+    assert isinstance(where, msg.Clarification) and where.words == "where" and "table" in where.candidates
+    done = bus.call(msg.ANSWER, msg.Answer(utterance=text, choices=(msg.Choice("the block", "blue_block"),
+                                                                    msg.Choice("where", "table"))), timeout=20)
+    assert isinstance(done, msg.ParsedGoal) and done.goal.facts == (Fact("on", ("blue_block", "table")),)
+    with pytest.raises(BadRequest, match="not one of the choices"):
+        bus.call(msg.ANSWER, msg.Answer(utterance=text, choices=(msg.Choice("the block", "camera"),)), timeout=20)
 
 
 def test_grounding_evidence_and_typed_outcomes(bus, hermes):

@@ -24,7 +24,7 @@ ENDPOINT_KEYS = {
     "logos/hcg-store/get_node", "logos/hcg-store/get_plan", "logos/hcg-store/get_requirements",
     "logos/hcg-store/health", "logos/hcg-store/list_plans", "logos/hcg-store/query", "logos/hcg-store/resync",
     "logos/hcg-store/search",
-    "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
+    "logos/hermes/answer", "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
     "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
     "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
     "logos/talos/check_domain", "logos/talos/disturb", "logos/talos/execute", "logos/talos/health",

@@ -7,8 +7,8 @@
   (Neo4j, router, validator, hcg-store, hermes; the domain committed as ``logos ontology load`` does).
 
 Latency is reported for the first pass (each request new: its clauses are embedded) and for repeats
-(the embedding cache answers). Accuracy is the share of requests whose reply matches its expected outcome in tests/data/requests.toml;
-every failure is listed. Writes bench-results/hermes.json. ``--no-stack`` measures in-process only.
+(the embedding cache answers). Accuracy is the share of requests whose reply matches its expected outcome in tests/data/requests.toml,
+over all and apart for the tuning split and the held-back split (never tuned on); every failure is listed. Writes bench-results/hermes.json. ``--no-stack`` measures in-process only.
 """
 
 from __future__ import annotations
@@ -57,7 +57,13 @@ def measure(parse, entries: list[dict], repeats: int) -> dict:
                 failures[e["text"]] = problem
             outcomes[type(result).__name__] = outcomes.get(type(result).__name__, 0) + 1
     correct = len(entries) - len(failures)
+    splits = {}
+    for split in sorted({e["split"] for e in entries}):
+        part = [e for e in entries if e["split"] == split]
+        right = sum(e["text"] not in failures for e in part)
+        splits[split] = {"requests": len(part), "correct": right, "accuracy": round(right / len(part), 4)}
     return {
+        "accuracy_by_split": splits,
         "requests": len(entries), "repeats": repeats, "samples": len(samples),
         "p50_ms": round(percentile(samples, 0.5), 3), "p99_ms": round(percentile(samples, 0.99), 3),
         "mean_ms": round(statistics.fmean(samples), 3), "max_ms": round(max(samples), 3),
@@ -127,6 +133,10 @@ def over_the_bus(entries: list[dict], repeats: int, keep: bool) -> dict:
             shutil.rmtree(home, ignore_errors=True)
 
 
+def _splits(result: dict) -> str:
+    return ", ".join(f"{k} {v['correct']}/{v['requests']}" for k, v in result["accuracy_by_split"].items())
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeats", type=int, default=5, help="passes over the request set (default 5)")
@@ -145,11 +155,12 @@ def main() -> int:
     }
     log(f"in-process: {len(entries)} requests x {args.repeats}")
     results["in_process"] = in_process(entries, args.repeats)
-    log(f"in-process p50 {results['in_process']['p50_ms']} ms, accuracy {results['in_process']['accuracy']}")
+    log(f"in-process p50 {results['in_process']['p50_ms']} ms, accuracy {results['in_process']['accuracy']} "
+        f"({_splits(results['in_process'])})")
     if not args.no_stack:
         log(f"over the bus: {len(entries)} requests x {args.repeats}")
         results["bus"] = over_the_bus(entries, args.repeats, args.keep)
-        log(f"bus p50 {results['bus']['p50_ms']} ms, accuracy {results['bus']['accuracy']}")
+        log(f"bus p50 {results['bus']['p50_ms']} ms, accuracy {results['bus']['accuracy']} ({_splits(results['bus'])})")
     headline = results.get("bus", results["in_process"])
     results["target_met"] = headline["first_pass"]["p50_ms"] < TARGET_P50_MS and headline["p50_ms"] < TARGET_P50_MS
     args.output.parent.mkdir(parents=True, exist_ok=True)

@@ -140,7 +140,7 @@ def _achieve(args, out: Output, execute: bool) -> int:
 
     formal = parse_goal(args.request) if args.formal else None
     with _bus() as bus:
-        goal = formal or understand(bus, args.request, out, assume_yes=args.yes)
+        goal = formal or understand(bus, args.request, out, assume_yes=args.yes, choose=args.choose)
         if goal is None:
             return EXIT_FAILED
         shower = Demo(load_config(), out)
@@ -312,6 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
                          help='e.g. "put the red block in the bin"')
         cmd.add_argument("--formal", action="store_true", help="the request is a formal goal: in(red_block, target_bin)")
         cmd.add_argument("-y", "--yes", action="store_true", help="do not ask for confirmation")
+        cmd.add_argument("--choose", action="append", default=[], metavar="NAME",
+                         help="answer the next clarifying question with this entity (repeat for later questions)")
         cmd.add_argument("--timeout", type=float, default=120.0, help="seconds without progress before giving up")
         cmd.set_defaults(run=fn)
         if name == "plan":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 
 from logos_apollo.output import Output
 from logos_shared.bus import Bus
@@ -14,11 +15,29 @@ PARSE_TIMEOUT_S = 30.0
 """The first parse after the HCG changed reads hermes's world again from hcg-store."""
 
 
-def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False) -> Goal | None:
-    """The goal a request asks for; None (with the reason printed) when hermes asks, declines or
-    finds nothing. Below hermes's confidence threshold the user confirms, unless `assume_yes`."""
+def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False,
+               choose: Sequence[str] = ()) -> Goal | None:
+    """The goal a request asks for; None (with the reason printed) when hermes declines or finds
+    nothing, or asks a question nobody answers. Each clarifying question takes the next of ``choose``
+    (entity names), else, on a terminal without ``--json``, the user's pick from numbered choices; the
+    answers go back to hermes as its typed follow-up (``ANSWER``). Below hermes's confidence threshold
+    the user confirms, unless `assume_yes`."""
     reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text), timeout=PARSE_TIMEOUT_S)
+    pending = list(choose)
+    choices: list[hermes.Choice] = []
+    while isinstance(reply, hermes.Clarification):
+        entity = pending.pop(0) if pending else _pick(reply, out)
+        if entity is None:
+            break
+        choices.append(hermes.Choice(words=reply.words, entity=entity))
+        reply = bus.call(hermes.ANSWER, hermes.Answer(utterance=text, choices=tuple(choices)),
+                         timeout=PARSE_TIMEOUT_S)
     out.data(reply)
+    for c in getattr(reply, "corrections", ()):
+        out.say(f"  read '{c.typed}' as '{c.read}'")
+    if pending:
+        out.error(f"--choose {' '.join(pending)}: the request asks no more questions")
+        return None
     if isinstance(reply, hermes.ParsedGoal):
         grounded = ", ".join(f"'{e.words}' → {e.node}" for e in reply.evidence if not e.node.startswith("template:"))
         out.say(f"goal: [bold]{reply.text}[/] (confidence {reply.confidence:.2f}; {grounded})")
@@ -34,12 +53,34 @@ def understand(bus: Bus, text: str, out: Output, assume_yes: bool = False) -> Go
                 return None
         return reply.goal
     if isinstance(reply, hermes.Clarification):
-        out.error(f"{reply.question} (candidates: {', '.join(reply.candidates)})")
+        out.error(f"{reply.question} (answer with --choose NAME, one of: {', '.join(reply.candidates)})")
     elif isinstance(reply, hermes.NotFoundInWorld):
         out.error(reply.message)
     else:
         out.error(f"declined ({reply.reason}): {reply.message}")
     return None
+
+
+def _pick(question: hermes.Clarification, out: Output) -> str | None:
+    """The user's choice among a question's candidates, from numbered choices on a terminal; None
+    without a terminal (or with ``--json``), or when the user gives no answer."""
+    if out.json_mode or not sys.stdin.isatty() or not question.candidates:
+        return None
+    out.say(question.question)
+    for k, name in enumerate(question.candidates, 1):
+        out.say(f"  {k}. {name.replace('_', ' ')}  ({name})")
+    while True:
+        try:
+            answer = input(f"choose 1-{len(question.candidates)} (empty to cancel): ").strip()
+        except EOFError:
+            return None
+        if not answer:
+            return None
+        if answer.isdigit() and 1 <= int(answer) <= len(question.candidates):
+            return question.candidates[int(answer) - 1]
+        if answer in question.candidates:
+            return answer
+        out.say(f"  {answer!r} is not one of the choices")
 
 
 def render(bus: Bus, plan: Plan, answer: Explanation) -> list[str]:

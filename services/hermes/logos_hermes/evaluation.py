@@ -1,4 +1,8 @@
-"""Checking parse results against expected outcomes (the request sets of the tests and benchmark)."""
+"""Checking parse results against expected outcomes (the request sets of the tests and benchmark).
+
+Each request belongs to one split: ``tuning`` (the parser is developed against it) or ``held_back``
+(written apart and never tuned on; its score says how the parser does on phrasings it has not seen).
+"""
 
 from __future__ import annotations
 
@@ -10,18 +14,28 @@ from logos_shared.facts import Fact
 from logos_shared.messages.hermes import Clarification, Declined, NotFoundInWorld, ParsedGoal
 
 OUTCOMES = {"goal": ParsedGoal, "clarification": Clarification, "not_found": NotFoundInWorld, "declined": Declined}
+SPLITS = ("tuning", "held_back")
 
 
-def load_requests(path: str | Path) -> list[dict[str, Any]]:
-    """The ``[[request]]`` entries of a TOML file; each needs ``text`` and an expected outcome."""
+def load_requests(path: str | Path, split: str | None = None) -> list[dict[str, Any]]:
+    """The ``[[request]]`` entries of a TOML file (of one split, or all); each needs ``text`` and an
+    expected outcome."""
     entries = tomllib.loads(Path(path).read_text())["request"]
     for e in entries:
         outcome = e.setdefault("outcome", "goal")
         if outcome not in OUTCOMES:
             raise ValueError(f"{e['text']!r}: unknown outcome {outcome!r}")
-        if outcome == "goal" and not e.get("goal"):
+        if outcome == "goal" and not (e.get("goal") or e.get("goal_not")):
             raise ValueError(f"{e['text']!r}: a goal outcome needs the goal facts")
-    return entries
+        if e.setdefault("split", "tuning") not in SPLITS:
+            raise ValueError(f"{e['text']!r}: unknown split {e['split']!r}")
+    return [e for e in entries if split is None or e["split"] == split]
+
+
+def score(entries: list[dict[str, Any]], parse) -> tuple[int, dict[str, str]]:
+    """How many entries ``parse`` gets right, and what is wrong with each other one (by text)."""
+    failures = {e["text"]: p for e in entries if (p := check(e, parse(e["text"])))}
+    return len(entries) - len(failures), failures
 
 
 def check(entry: dict[str, Any], result: object) -> str | None:
@@ -30,9 +44,11 @@ def check(entry: dict[str, Any], result: object) -> str | None:
     if not isinstance(result, want):
         return f"expected {entry['outcome']}, got {describe(result)}"
     if isinstance(result, ParsedGoal):
-        facts = {Fact.parse(f) for f in entry["goal"]}
-        if set(result.goal.facts) != facts or result.goal.facts_not:
-            return f"expected goal {sorted(map(str, facts))}, got {result.text}"
+        facts = {Fact.parse(f) for f in entry.get("goal", ())}
+        facts_not = {Fact.parse(f) for f in entry.get("goal_not", ())}
+        if set(result.goal.facts) != facts or set(result.goal.facts_not) != facts_not:
+            want = sorted(map(str, facts)) + sorted(f"not {f}" for f in facts_not)
+            return f"expected goal {want}, got {result.text}"
         if result.needs_confirmation != entry.get("confirm", False):
             return f"needs_confirmation is {result.needs_confirmation} (confidence {result.confidence})"
     if isinstance(result, Clarification) and "candidates" in entry:
@@ -40,6 +56,14 @@ def check(entry: dict[str, Any], result: object) -> str | None:
             return f"expected candidates {sorted(entry['candidates'])}, got {sorted(result.candidates)}"
     if isinstance(result, Declined) and "reason" in entry and result.reason != entry["reason"]:
         return f"expected declined/{entry['reason']}, got declined/{result.reason}: {result.message}"
+    if isinstance(result, NotFoundInWorld) and "closest" in entry:
+        closest = {c for m in result.missing for c in m.closest}
+        if closest != set(entry["closest"]):
+            return f"expected the nearest {sorted(entry['closest'])}, got {sorted(closest)}"
+    if "corrected" in entry:
+        made = {f"{c.typed}->{c.read}" for c in getattr(result, "corrections", ())}
+        if made != set(entry["corrected"]):
+            return f"expected corrections {sorted(entry['corrected'])}, got {sorted(made)}"
     return None
 
 

@@ -48,6 +48,14 @@ POSITION_WORDS: dict[str, str] = {
     "left": "left", "leftmost": "left", "right": "right", "rightmost": "right",
     "middle": "middle", "centre": "middle", "center": "middle", "central": "middle",
 }
+NEAREST_WORDS: dict[str, str] = {"nearest": "nearest", "closest": "nearest", "furthest": "furthest",
+                                  "farthest": "furthest"}
+"""``the block nearest (to) the bin``: the entity whose position is nearest (furthest from) another's."""
+EXCEPT_WORDS = frozenset({"but", "except", "excluding", "besides", "apart"})
+"""``every block but the green one``: the phrase after it is left out of the quantified one before."""
+NEGATION_WORDS = frozenset({"not", "never", "nor"})
+KEEP_WORDS = frozenset({"keep", "leave", "hold"})
+"""``keep the red block out of the bin``: with ``out of`` (or ``away from``), the goal is that it is not there."""
 SOURCE_PREPS = frozenset({"from", "off", "outof"})
 PREPOSITIONS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards", "toward",
                           "over", "above", "at", "from", "off", "outof", "next", "near", "beside", "under", "below",
@@ -81,12 +89,18 @@ PHRASES: tuple[tuple[str, str], ...] = (
     (r"\bout of\b", "outof"),
     (r"\bnext to\b", "next"),
     (r"\bwhat's\b", "whats"),
+    (r"\baway from\b", "outof"),
+    (r"\bapart from\b", "except"),
+    (r"\bother than\b", "except"),
+    (r"\bno longer\b", "not"),
     (r"\bwhat is\b", "whats"),
 )
 """Multi-word expressions of the grammar, rewritten to one token before tokenising (order matters);
 a domain's own expressions come from its words and are applied after these."""
 
 _COMPILED = tuple((re.compile(p), r) for p, r in PHRASES)
+_ARROW = re.compile(r"\s*(?:->|=>|\u2192)\s*")
+"""The terse form ``red block -> bin``: an arrow reads as ``to``."""
 _TOKEN = re.compile(r"[a-z0-9_]+|[,;?]")
 
 
@@ -98,7 +112,8 @@ def _compiled(phrases: tuple[Phrase, ...]) -> tuple[tuple[re.Pattern[str], str],
 def normalise(text: str, phrases: tuple[Phrase, ...] = ()) -> str:
     """Lowercase, unify apostrophes and hyphens, and rewrite the multi-word expressions (the grammar's,
     then the domain's ``phrases``)."""
-    text = text.lower().replace("\u2019", "'").replace("-", " ")
+    text = text.lower().replace("\u2019", "'")
+    text = _ARROW.sub(" to ", text).replace("-", " ")
     text = re.sub(r"\s+", " ", text).strip()
     for pattern, repl in _COMPILED + _compiled(phrases):
         text = pattern.sub(repl, text)
@@ -108,6 +123,25 @@ def normalise(text: str, phrases: tuple[Phrase, ...] = ()) -> str:
 def tokens(text: str) -> list[str]:
     """The tokens of a normalised text: words (``red_block`` stays one) and , ; ? marks."""
     return _TOKEN.findall(text.replace("'s ", " ").replace("n't", " not"))
+
+
+def verb_bases(word: str) -> tuple[str, ...]:
+    """Candidate base forms of an inflected verb: putting -> put, placed -> place, drops -> drop."""
+    out: list[str] = []
+    for suffix in ("ing", "ed", "es", "s"):
+        if len(word) > len(suffix) + 2 and word.endswith(suffix):
+            stem = word[: -len(suffix)]
+            out += [stem, stem + "e"]
+            if len(stem) > 2 and stem[-1] == stem[-2]:
+                out.append(stem[:-1])
+    return tuple(out)
+
+
+def grammar_words() -> frozenset[str]:
+    """Every word of hermes's own grammar (what a typo may be corrected to besides the world's words)."""
+    return (DETERMINERS | QUANTIFIERS | PRONOUNS | ONE_WORDS | frozenset(POSITION_WORDS) | PREPOSITIONS
+            | CONJUNCTIONS | QUESTION_WORDS | FILLER | OFF_TOPIC_WORDS | frozenset(COLOUR_OF) | frozenset(NEAREST_WORDS)
+            | EXCEPT_WORDS | NEGATION_WORDS | KEEP_WORDS)
 
 
 def singular(word: str) -> str:

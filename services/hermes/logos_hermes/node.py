@@ -45,6 +45,7 @@ class HermesNode(Node):
         self._concepts_stale = True
         self.hermes = HermesService(default_model(), self._fetch_world, BusSearcher(self.bus))
         self.serve(msg.PARSE, lambda r: self.hermes.parse(r.utterance))
+        self.serve(msg.ANSWER, lambda r: self.hermes.answer(r.utterance, r.choices))
         self.serve(msg.EXPLAIN, lambda r: msg.ExplanationText(sentences=tuple(self.hermes.explain(r.plan, r.answer))))
         self.subscribe(hmsg.CHANGES, self._on_change)
         try:

@@ -3,6 +3,8 @@
 The pipeline, per request:
 
 1. normalise and tokenise; decline what is empty, a question, or about nothing in the workspace;
+   read inflected verbs as their base (``putting``) and correct typos against the known words
+   (`logos_hermes.spelling`, shown in the reply's ``corrections``);
 2. split into clauses at ``and`` / ``then`` / commas (a clause without a destination is merged into the
    next one: ``put the red block and the blue block in the bin``; a clause with only an object reuses
    the previous relation: ``… and the blue one too``);
@@ -14,25 +16,34 @@ The pipeline, per request:
    gripper, the only bin when the cue says "trash"), rank by cue words, prepositions and embedding
    similarity to the templates' descriptions;
 6. the best reading gives the clause's facts, or a clarification (which entity? where?), a
-   not-found reply (naming what is missing), or a decline (unsupported by the domain).
+   not-found reply (naming what is missing), or a decline (unsupported by the domain). A clause with
+   ``not`` / ``never`` (or ``keep … out of``) gives facts that must not hold.
 
-It never guesses: several entities fit a singular mention -> clarification; low confidence ->
-``needs_confirmation``.
+It never guesses: several entities fit a singular mention -> clarification; a noun that names nothing
+in the world -> not found; low confidence -> ``needs_confirmation``. ``chosen`` (the user's answers to
+earlier clarifying questions, by the words asked about) settles what was asked.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping
+from types import MappingProxyType
 from dataclasses import dataclass, field
+
+import msgspec
 
 import numpy as np
 
 from logos_shared.domain import Goal
 from logos_shared.domains import GoalWords as GoalTemplate
 from logos_shared.domains import RoleWords as Role
+from logos_shared.errors import BadRequest
 from logos_shared.facts import Fact
 from logos_shared.messages.hermes import (
+    Choice,
     Clarification,
+    Correction,
     Declined,
     GoalAlternative,
     GroundingEvidence,
@@ -43,6 +54,7 @@ from logos_shared.messages.hermes import (
 
 from logos_hermes import lexicon
 from logos_hermes.model import LanguageModel, Searcher
+from logos_hermes.spelling import Speller
 from logos_hermes.world import EntityInfo, World
 
 ParseResult = ParsedGoal | Clarification | NotFoundInWorld | Declined
@@ -56,6 +68,12 @@ EMBED_MARGIN = 0.08
 
 PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards",
                              "toward", "over", "above", "at"})
+NO_CHOICES: Mapping[str, str] = MappingProxyType({})
+UNCUED_ACCEPT = 0.8
+"""Least confidence for a reading whose relation the clause's verb does not name, when the verb's own
+relation does not fit the entities (below it the request is declined with that misfit)."""
+NEAR_TIE_M = 0.01
+"""Two entities within this many metres of the same distance are equally near."""
 _POLITE = frozenset({"can", "could", "would", "will", "please", "kindly"})
 
 
@@ -77,6 +95,12 @@ class Mention:
     one: bool = False
     quant: bool = False
     plural: bool = False
+    after_cue: bool = False
+    """A verb of the clause comes before the phrase (so it is not the agent addressed: ``robot, …``)."""
+    excluded: list[Mention] = field(default_factory=list)
+    """``every block but the green one``: the phrases left out."""
+    near: tuple[str, Mention] | None = None
+    """``the block nearest the bin``: ``nearest`` or ``furthest``, and the phrase it is measured from."""
 
     @property
     def text(self) -> str:
@@ -109,6 +133,8 @@ class Clause:
     mentions: list[Mention]
     cues: list[str]
     other: list[str]
+    negated: bool = False
+    """The clause says what must not hold (``don't put …``, ``keep … out of …``)."""
 
     @property
     def text(self) -> str:
@@ -129,6 +155,11 @@ class Reading:
     words: str = ""
     objects: list[EntityInfo] = field(default_factory=list)
     destination: dict[str, list[EntityInfo]] = field(default_factory=dict)
+
+
+def _asked_words(role: Role) -> str:
+    """The words a clarifying question about an unfilled role names: ``where`` for a destination."""
+    return "where" if role.position == "destination" else role.name
 
 
 class Outcome(Exception):
@@ -158,11 +189,41 @@ class Parser:
             (i, d) for i, t in enumerate(self.templates) for d in t.descriptions]
         self._desc_matrix = model.embed([d for _, d in self._descriptions])
         self._type_cache: dict[str, list] = {}
+        self._grammar = lexicon.grammar_words()
+        self.speller = Speller(self._world_words(), self._grammar | self._all_cues)
+
+    def _world_words(self) -> set[str]:
+        """The HCG's own vocabulary: entity names and their words, Concepts, synonyms, type words, colours."""
+        w = self.world
+        words = {n for n in w.entities} | {x for e in w.entities.values() for x in e.words}
+        words |= {c.name.lower() for c in w.concepts.values()} | {s for c in w.concepts.values() for s in c.synonyms}
+        words |= {t for ts in w.words.types.values() for t in ts}
+        words |= {c for colour in w.known_colours() for c in colour.split()}
+        return words
+
+    def _known(self, t: str) -> bool:
+        return (t in self._grammar or t in self._all_cues or t.isdigit() or bool(self._types(t))
+                or bool(self.world.name_entities(t)))
+
+    def _canonical(self, toks: list[str]) -> tuple[list[str], tuple[Correction, ...]]:
+        """Inflected verbs read as their base (``putting`` -> ``put``); unknown words corrected."""
+        out: list[str] = []
+        for t in toks:
+            if not self._known(t):
+                t = next((b for b in lexicon.verb_bases(t) if b in self._all_cues), t)
+            out.append(t)
+        unknown = [t for t in out if not self._known(t)]
+        if not unknown:
+            return out, ()
+        fixes = {t: f for t in unknown if (f := self.speller.correct(t)) is not None}
+        return [fixes.get(t, t) for t in out], tuple(Correction(t, f) for t, f in fixes.items())
 
     # entry point -------------------------------------------------------------------------------
-    def parse(self, utterance: str) -> ParseResult:
+    def parse(self, utterance: str, chosen: Mapping[str, str] | None = None) -> ParseResult:
+        """The goal the utterance asks for, or why there is none; ``chosen``: answers to earlier
+        clarifying questions (the question's ``words`` -> the entity chosen)."""
         text = lexicon.normalise(utterance, self.world.words.phrases)
-        toks = lexicon.tokens(text)
+        toks, corrections = self._canonical(lexicon.tokens(text))
         words = [t for t in toks if t not in (",", ";", "?")]
         if not words:
             return Declined(reason="off_topic", message="There is nothing to do: the request is empty.")
@@ -176,12 +237,34 @@ class Parser:
                     "That is a question, not a request: I turn requests into goals (ask sophia to explain a "
                     "plan, or look at the graph for the current state)."))
             return self._off_topic()
-        if not about_world and (not cues or set(words) & lexicon.OFF_TOPIC_WORDS):
+        off_topic_words = set(words) & lexicon.OFF_TOPIC_WORDS
+        if (not about_world and not cues) or (off_topic_words and not (cues and about_world)):
             return self._off_topic()
         try:
-            return self._parse_clauses(clauses)
+            result = self._parse_clauses(clauses, dict(chosen or {}))
         except Outcome as out:
-            return out.reply
+            result = out.reply
+        if corrections and not isinstance(result, Declined):
+            result = msgspec.structs.replace(result, corrections=corrections)
+        return result
+
+    def answer(self, utterance: str, choices: tuple[Choice, ...]) -> ParseResult:
+        """Continue ``utterance`` with the user's answers to its clarifying questions, in the order asked;
+        `BadRequest` when a choice answers no question the request raises, or is not a candidate."""
+        chosen: dict[str, str] = {}
+        for choice in choices:
+            asked = self.parse(utterance, chosen)
+            if not isinstance(asked, Clarification):
+                raise BadRequest(f"the request asks nothing more ({type(asked).__name__}), so the choice of "
+                                 f"{choice.entity!r} for {choice.words!r} answers no question", field="choices")
+            if asked.words != choice.words:
+                raise BadRequest(f"the question is about {asked.words!r}, not {choice.words!r}: {asked.question}",
+                                 field="choices")
+            if choice.entity not in asked.candidates:
+                raise BadRequest(f"{choice.entity!r} is not one of the choices for {asked.words!r}: "
+                                 f"{', '.join(asked.candidates)}", field="choices")
+            chosen[choice.words] = choice.entity
+        return self.parse(utterance, chosen)
 
     def _off_topic(self) -> Declined:
         kinds = sorted({e.type.lower() for e in self.world.entities.values()})
@@ -198,7 +281,7 @@ class Parser:
                     pieces.append([])
                 continue
             pieces[-1].append(t)
-        clauses = [self._chunk(p) for p in pieces if p]
+        clauses = [self._chunk(*self._polarity(p)) for p in pieces if p]
         clauses = [c for c in clauses if c.mentions or c.cues]
         merged: list[Clause] = []
         for clause in clauses:
@@ -206,10 +289,21 @@ class Parser:
             if prev is not None and self._needs_destination(prev) and any(m.prep for m in clause.mentions) \
                     and not self._self_sufficient(clause):
                 merged[-1] = Clause(prev.tokens + ["and"] + clause.tokens, prev.mentions + clause.mentions,
-                                    prev.cues + clause.cues, prev.other + clause.other)
+                                    prev.cues + clause.cues, prev.other + clause.other,
+                                    prev.negated or clause.negated)
             else:
                 merged.append(clause)
         return merged
+
+    @staticmethod
+    def _polarity(toks: list[str]) -> tuple[list[str], bool]:
+        """The clause's words without its negation, and whether it was negated: ``do not put X in Y``
+        and ``keep X out of Y`` both read as ``put X in Y``, negated."""
+        if any(t in lexicon.KEEP_WORDS for t in toks) and "outof" in toks:
+            return ["put" if t in lexicon.KEEP_WORDS else "in" if t == "outof" else t for t in toks], True
+        if any(t in lexicon.NEGATION_WORDS for t in toks):
+            return [t for t in toks if t not in lexicon.NEGATION_WORDS], True
+        return toks, False
 
     def _coordinates(self, toks: list[str], i: int) -> bool:
         """``and`` between two modifiers of one noun phrase: ``the red and (the) blue blocks``."""
@@ -245,6 +339,10 @@ class Parser:
         if i == 0:
             return False
         prev = toks[i - 1]
+        if prev == "to" and toks[i] in self._all_cues and i + 1 < len(toks) and (
+                toks[i + 1] in lexicon.DETERMINERS or toks[i + 1] in lexicon.QUANTIFIERS
+                or toks[i + 1] in lexicon.PRONOUNS):
+            return False  # "… as to place the red block …": an infinitive, not "to the place"
         return (prev in lexicon.DETERMINERS or prev in lexicon.PREPOSITIONS or prev in lexicon.COLOUR_OF
                 or prev in lexicon.QUANTIFIERS or prev in lexicon.POSITION_WORDS)
 
@@ -267,7 +365,7 @@ class Parser:
             return bool(nxt in lexicon.ONE_WORDS or self._types(nxt) or nxt in lexicon.COLOUR_OF)
         return False
 
-    def _chunk(self, toks: list[str]) -> Clause:
+    def _chunk(self, toks: list[str], negated: bool = False) -> Clause:
         mentions: list[Mention] = []
         cues: list[str] = []
         other: list[str] = []
@@ -275,6 +373,19 @@ class Parser:
         i, n = 0, len(toks)
         while i < n:
             t = toks[i]
+            if mentions and (t in lexicon.EXCEPT_WORDS or t in lexicon.NEAREST_WORDS) and i + 1 < n:
+                j = i + 1
+                while j < n and toks[j] in ("to", "from", "the", "of"):
+                    j += 1  # "nearest to the bin", "every block except the red one"
+                if j < n and self._starts_np(toks, j):
+                    other_np, i = self._noun_phrase(toks, j)
+                    if other_np is not None:
+                        if t in lexicon.EXCEPT_WORDS:
+                            mentions[-1].excluded.append(other_np)
+                        else:
+                            mentions[-1].near = (lexicon.NEAREST_WORDS[t], other_np)
+                        mentions[-1].tokens += [t, *other_np.tokens]
+                    continue
             if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and toks[i + 1] in self._all_cues):
                 prep = t
                 i += 1
@@ -292,13 +403,14 @@ class Parser:
                     mentions[-1].tokens += [prep or "", *mention.tokens]
                 elif mention is not None:
                     mention.prep = prep
+                    mention.after_cue = bool(cues)
                     mentions.append(mention)
                 prep = None
                 continue
             if t not in lexicon.FILLER and t not in lexicon.CONJUNCTIONS and t != "?":
                 other.append(t)
             i += 1
-        return Clause(toks, mentions, cues, other)
+        return Clause(toks, mentions, cues, other, negated)
 
     def _noun_phrase(self, toks: list[str], i: int) -> tuple[Mention | None, int]:
         m = Mention()
@@ -348,7 +460,8 @@ class Parser:
                 m.plural = m.plural or t.endswith("s")
             elif t in ("and", "or") and self._coordinates(toks, j):
                 pass
-            elif t in lexicon.PREPOSITIONS or t in lexicon.CONJUNCTIONS or t in ("?", ",", ";"):
+            elif (t in lexicon.PREPOSITIONS or t in lexicon.CONJUNCTIONS or t in lexicon.NEAREST_WORDS
+                  or t in lexicon.EXCEPT_WORDS or t in ("?", ",", ";")):
                 break
             elif t in self._all_cues and self._is_cue(toks, j):
                 break
@@ -369,8 +482,12 @@ class Parser:
         return m, max(j, i + 1)
 
     # grounding ---------------------------------------------------------------------------------
-    def _ground(self, m: Mention, antecedents: list[EntityInfo]) -> Grounded:
+    def _ground(self, m: Mention, antecedents: list[EntityInfo], chosen: Mapping[str, str] = NO_CHOICES) -> Grounded:
         world = self.world
+        if m.text in chosen and chosen[m.text] in world.entities:
+            e = world.entities[chosen[m.text]]
+            if m.pronoun or not m.content:
+                return Grounded(m, [e], [GroundingEvidence(m.text, e.name, "choice", 1.0, "the user's choice")], 1.0)
         if m.pronoun:
             if antecedents:
                 ev = [GroundingEvidence(m.text, e.name, "pronoun", 0.9, "refers to the previous object")
@@ -414,7 +531,7 @@ class Parser:
                 return missing(f"no entity is a {names}" if len(before) == len(world.entities)
                                else f"none of them is a {names}", there if len(there) < len(world.entities) else [])
         if m.colours:
-            chosen: list[EntityInfo] = []
+            chosen_colour: list[EntityInfo] = []
             for word, canon, syn in m.colours:
                 match = [e for e in cands if e.colour == canon]
                 s = 0.9 if syn else 1.0
@@ -429,8 +546,25 @@ class Parser:
                 detail = f"{word} -> {canon}" if syn else f"colour {canon}"
                 evidence += [GroundingEvidence(word, e.name, "colour", s, detail) for e in match]
                 score = min(score, s)
-                chosen += [e for e in match if e not in chosen]
-            cands = chosen
+                chosen_colour += [e for e in match if e not in chosen_colour]
+            cands = chosen_colour
+        if m.unknown and not m.types and not m.names and m.content:
+            found = self._unknown_noun(m, cands, evidence)
+            if found.missing is not None:
+                return found
+            cands = found.entities
+        for x in m.excluded:
+            left_out = self._ground(x, antecedents, chosen)
+            if left_out.missing is not None:
+                return left_out
+            cands = [e for e in cands if e not in left_out.entities]
+            evidence += [GroundingEvidence(x.text, e.name, "position" if x.positions else "colour", 1.0,
+                                           "left out") for e in left_out.entities]
+        if m.near is not None and len(cands) > 1:
+            picked = self._nearest(m, cands, antecedents, chosen, evidence)
+            if picked.missing is not None:
+                return picked
+            cands, score = picked.entities, min(score, picked.score)
         if m.positions and len(cands) > 1 and all(e.x is not None for e in cands):
             for word, where in m.positions:
                 ordered = sorted(cands, key=lambda e: e.x)
@@ -443,7 +577,52 @@ class Parser:
             return self._ground_by_embedding(m)
         if m.one and not m.content:
             score = min(score, 0.85)
+        pick = chosen.get(m.text)
+        if pick is not None and any(e.name == pick for e in cands):
+            cands = [world.entities[pick]]
+            evidence.append(GroundingEvidence(m.text, pick, "choice", 1.0, "the user's choice"))
         return Grounded(m, cands, evidence, score)
+
+    def _unknown_noun(self, m: Mention, cands: list[EntityInfo], evidence: list[GroundingEvidence]) -> Grounded:
+        """``the red ball``: a noun no entity's name or type has. Its meaning may name a Concept
+        (``mug`` -> Cup); else it is not found, with the entities the other words fit as the nearest."""
+        words = " ".join(m.unknown)
+        hits = self.searcher.search(words, 3, ("Concept",)) if self.searcher is not None else []
+        if hits and hits[0].score >= EMBED_ACCEPT and (len(hits) < 2 or hits[0].score - hits[1].score >= EMBED_MARGIN):
+            concept = hits[0].name
+            kinds = self.world.descendants(concept)
+            fitting = [e for e in cands if e.type in kinds]
+            evidence.append(GroundingEvidence(words, concept, "embedding", round(hits[0].score, 3),
+                                              f"nearest Concept by meaning ({hits[0].score:.2f})"))
+            if fitting:
+                return Grounded(m, fitting, evidence, hits[0].score)
+            reason = f"no {' '.join(w for w, _, _ in m.colours)} {words} is in the world (no such {concept})"
+        else:
+            reason = f"nothing in the world is a {words}"
+        near = ", ".join(e.phrase for e in cands[:4])
+        return Grounded(m, [], evidence, 0.0, MissingReference(
+            m.text, reason + (f"; the nearest: {near}" if near else ""), tuple(sorted(e.name for e in cands))))
+
+    def _nearest(self, m: Mention, cands: list[EntityInfo], antecedents: list[EntityInfo],
+                 chosen: Mapping[str, str], evidence: list[GroundingEvidence]) -> Grounded:
+        """``the block nearest the bin``: the candidate at the least (``furthest``: greatest) distance
+        along the table from the entity named after it."""
+        which, other = m.near
+        ref = self._ground(other, antecedents, chosen)
+        if ref.missing is not None:
+            return ref
+        refs = [e for e in ref.entities if e.x is not None]
+        placed = [e for e in cands if e.x is not None and e not in ref.entities]
+        if len(refs) != 1 or not placed:
+            return Grounded(m, cands, [], 0.5)
+        sign = 1.0 if which == "nearest" else -1.0
+        ordered = sorted(placed, key=lambda e: sign * abs(e.x - refs[0].x))
+        best = ordered[:1] if len(ordered) < 2 or abs(abs(ordered[0].x - refs[0].x) - abs(ordered[1].x - refs[0].x)) \
+            > NEAR_TIE_M else ordered[:2]
+        for e in best:
+            evidence.append(GroundingEvidence(f"{which} {other.text}", e.name, "position", 0.9,
+                                              f"{abs(e.x - refs[0].x):.2f} m from {refs[0].phrase}"))
+        return Grounded(m, best, [], 0.9)
 
     def _ground_by_embedding(self, m: Mention) -> Grounded:
         words = " ".join(m.unknown)
@@ -473,7 +652,7 @@ class Parser:
         return best
 
     def _read(self, t: GoalTemplate, clause: Clause, grounded: list[Grounded], sim: float,
-              implied: list[EntityInfo] = ()) -> Reading:
+              implied: list[EntityInfo] = (), answers: Mapping[str, str] = NO_CHOICES) -> Reading:
         cues = set(clause.cues)
         strong = bool(cues & set(t.strong_cues))
         weak = bool(cues & set(t.cues))
@@ -510,7 +689,7 @@ class Parser:
             elif prep is None and any(fills[r.name] for r in obj_roles if r.position == "object") \
                     and place(g, dest_roles):
                 prep_score = max(prep_score, 0.3)
-            elif g.entities and all(e.is_a("Gripper") for e in g.entities) and any(
+            elif g.entities and all(e.is_a("Gripper") for e in g.entities) and not g.mention.after_cue and any(
                     r.type == "Gripper" for r in t.roles) is False:
                 pass  # the agent addressed ("robot, …")
             else:
@@ -536,12 +715,20 @@ class Parser:
         ground_score = 1.0
         for role in t.roles:
             entries = fills[role.name]
+            answer = self.world.entities.get(answers.get(_asked_words(role), ""))
+            if not entries and answer is not None and answer.is_a(role.type):
+                chosen[role.name] = [answer]
+                evidence.append(GroundingEvidence(_asked_words(role), answer.name, "choice", 1.0, "the user's choice"))
+                prep_score = max(prep_score, 1.0)
+                continue
             if not entries:
                 licensed = not role.default_when_cued or bool(cues & set(role.default_cues or t.strong_cues))
                 if role.default and licensed:
                     options = self.world.of_type(role.type)
                     if len(options) > 1 and role.default_names:
                         options = [e for e in options if e.name in role.default_names] or options
+                    if len(options) > 1 and answers.get(f"the {role.type.lower()}") in {e.name for e in options}:
+                        options = [self.world.entities[answers[f"the {role.type.lower()}"]]]
                     if len(options) == 1:
                         chosen[role.name] = options
                         s = 0.95 if not role.default_when_cued else 0.9
@@ -555,7 +742,7 @@ class Parser:
                         reading.reason = f"which {role.type.lower()}?"
                         return reading
                 if role.in_fact:
-                    reading.problem, reading.words = "missing", role.name
+                    reading.problem, reading.words = "missing", _asked_words(role)
                     reading.reason = f"no {role.name} given"
                     reading.objects = [e for g, _ in fills.get("object", []) for e in g.entities]
                     reading.candidates = tuple(e.name for e in self.world.of_type(role.type))
@@ -618,8 +805,22 @@ class Parser:
         reading.destination = {r.name: chosen.get(r.name, []) for r in t.roles if r.position == "destination"}
         return reading
 
-    def _read_clause(self, clause: Clause, antecedents: list[EntityInfo]) -> tuple[Reading, list[Reading]]:
-        grounded = [self._ground(m, antecedents) for m in clause.mentions]
+    def _read_clause(self, clause: Clause, antecedents: list[EntityInfo],
+                     chosen: Mapping[str, str] = NO_CHOICES) -> tuple[Reading, list[Reading]]:
+        grounded: list[Grounded] = []
+        for m in clause.mentions:
+            local = None
+            if m.pronoun and not antecedents and m.text not in chosen:
+                local = next((k for k in range(len(grounded) - 1, -1, -1) if grounded[k].entities
+                              and grounded[k].mention.prep is None and not grounded[k].mention.pronoun), None)
+            if local is None:
+                grounded.append(self._ground(m, antecedents, chosen))
+                continue
+            # "clean up the red block by putting it in the bin": "it" is the red block, said twice
+            before = grounded.pop(local)
+            ev = [GroundingEvidence(m.text, e.name, "pronoun", 0.9, f"refers to {before.mention.text}")
+                  for e in before.entities]
+            grounded.append(Grounded(m, before.entities, before.evidence + ev, min(before.score, 0.9)))
         missing = [g.missing for g in grounded if g.missing is not None]
         if missing:
             raise Outcome(self._not_found(missing, [ev for g in grounded for ev in g.evidence]))
@@ -631,13 +832,15 @@ class Parser:
                     words=g.mention.text, candidates=blocks))
         sims = self._similarities(clause.text)
         implied = antecedents if all(m.prep for m in clause.mentions) else []
-        readings = [self._read(t, clause, grounded, float(sims[i]), implied) for i, t in enumerate(self.templates)]
+        readings = [self._read(t, clause, grounded, float(sims[i]), implied, chosen)
+                    for i, t in enumerate(self.templates)]
         readings.sort(key=lambda r: r.rank, reverse=True)
         return readings[0], readings
 
     # assembling the reply ----------------------------------------------------------------------
-    def _parse_clauses(self, clauses: list[Clause]) -> ParseResult:
+    def _parse_clauses(self, clauses: list[Clause], chosen: Mapping[str, str] = NO_CHOICES) -> ParseResult:
         facts: list[Fact] = []
+        facts_not: list[Fact] = []
         templates: list[str] = []
         evidence: list[GroundingEvidence] = []
         alternatives: list[GoalAlternative] = []
@@ -645,14 +848,24 @@ class Parser:
         antecedents: list[EntityInfo] = []
         previous: Reading | None = None
         for clause in clauses:
-            best, readings = self._read_clause(clause, antecedents)
+            best, readings = self._read_clause(clause, antecedents, chosen)
             if previous is not None and not clause.cues and all(m.prep is None for m in clause.mentions) \
                     and previous.destination and any(previous.destination.values()):
-                best = self._ellipsis(previous, clause, antecedents) or best
+                best = self._ellipsis(previous, clause, antecedents, chosen) or best
+            if not best.problem and best.confidence < UNCUED_ACCEPT and clause.cues \
+                    and not set(clause.cues) & set(best.template.cues + best.template.strong_cues):
+                # "put the gripper in the bin": the verb's own relation cannot take the entities, and
+                # another relation that fits them weakly is not what the verb says
+                cued = next((r for r in readings if r.problem == "mismatch"
+                             and set(clause.cues) & set(r.template.cues + r.template.strong_cues)), None)
+                best = cued or best
             if best.problem:
                 raise Outcome(self._problem(best, readings))
             for f in best.facts:
-                if f not in facts:
+                if clause.negated:
+                    if f not in facts_not:
+                        facts_not.append(f)
+                elif f not in facts:
                     facts.append(f)
                     templates.append(best.template.name)
             evidence += best.evidence
@@ -661,17 +874,24 @@ class Parser:
             antecedents = best.objects or antecedents
             previous = best
         facts, templates, notes = self._consolidate(facts, templates)
-        goal = Goal(facts=tuple(facts))
+        both = [f for f in facts_not if f in facts]
+        if both:
+            raise Outcome(Declined(reason="conflict", message=(
+                "The request asks both for and against " + ", ".join(str(f) for f in both) + "; which one do you want?")))
+        notes += [f"not {f} holds already" for f in facts_not if f not in self.world.facts]
+        goal = Goal(facts=tuple(facts), facts_not=tuple(facts_not))
         confidence = round(confidence, 3)
         return ParsedGoal(
-            goal=goal, text=" and ".join(str(f) for f in facts), confidence=confidence,
+            goal=goal, text=" and ".join([str(f) for f in facts] + [f"not {f}" for f in facts_not]),
+            confidence=confidence,
             needs_confirmation=confidence < self.confirm_below, templates=tuple(templates),
             evidence=tuple(dict.fromkeys(evidence)), alternatives=tuple(alternatives), notes=tuple(notes),
         )
 
-    def _ellipsis(self, previous: Reading, clause: Clause, antecedents: list[EntityInfo]) -> Reading | None:
+    def _ellipsis(self, previous: Reading, clause: Clause, antecedents: list[EntityInfo],
+                  chosen: Mapping[str, str] = NO_CHOICES) -> Reading | None:
         """``… and the blue one too``: the previous relation and destination, for new objects."""
-        grounded = [self._ground(m, antecedents) for m in clause.mentions]
+        grounded = [self._ground(m, antecedents, chosen) for m in clause.mentions]
         t = previous.template
         obj_role = next((r for r in t.roles if r.name == "object"), None)
         if obj_role is None:

@@ -11,6 +11,7 @@ import threading
 from collections.abc import Callable, Iterable
 
 from logos_shared.errors import LogosError, Unavailable
+from logos_shared.messages.hermes import Choice
 from logos_shared.plans import Explanation, Plan
 
 from logos_hermes.explain import explain
@@ -64,9 +65,15 @@ class HermesService:
             log.info("world: %d entities, %d concepts", len(world.entities), len(world.concepts))
             return self._parser
 
+    def _current(self) -> Parser:
+        return self._parser if not self._stale and self._parser is not None else self.refresh()
+
     def parse(self, utterance: str) -> ParseResult:
-        parser = self._parser if not self._stale and self._parser is not None else self.refresh()
-        return parser.parse(utterance)
+        return self._current().parse(utterance)
+
+    def answer(self, utterance: str, choices: tuple[Choice, ...]) -> ParseResult:
+        """The request continued with the user's answers to its clarifying questions."""
+        return self._current().answer(utterance, choices)
 
     def explain(self, plan: Plan, answer: Explanation | None = None) -> list[str]:
         world = self.world

@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from logos_hermes.evaluation import check, load_requests
+from logos_hermes.evaluation import check, load_requests, score
+from logos_shared.errors import BadRequest
 from logos_shared.facts import Fact
-from logos_shared.messages.hermes import Clarification, Declined, NotFoundInWorld, ParsedGoal
+from logos_shared.messages.hermes import Choice, Clarification, Declined, NotFoundInWorld, ParsedGoal
 
 
 F = Fact.parse
@@ -165,11 +166,86 @@ def test_low_confidence_needs_confirmation(world, model, records):
 
 def test_the_request_set(parser):
     failures = []
-    entries = load_requests(REQUESTS)
-    assert len(entries) >= 40
+    entries = load_requests(REQUESTS, "tuning")
+    assert len(entries) >= 90
     for entry in entries:
         problem = check(entry, parser.parse(entry["text"]))
         if problem:
             failures.append(f"{entry['text']!r}: {problem}")
     assert not failures, "\n".join(failures)
+
+
+def test_the_held_back_requests_score_apart(parser):
+    held_back = load_requests(REQUESTS, "held_back")
+    assert len(held_back) >= 25 and not {e["text"] for e in held_back} & {e["text"] for e in load_requests(REQUESTS, "tuning")}
+    right, failures = score(held_back, parser.parse)
+    print(f"held back: {right}/{len(held_back)}; " + "; ".join(f"{t!r}: {p}" for t, p in failures.items()))
+    assert right / len(held_back) >= 0.8, failures
+
+
+def test_a_typo_is_corrected_and_shown(parser):
+    result = goal(parser, "put the rde block in the bin")
+    assert result.goal.facts == (F("in(red_block, target_bin)"),)
+    assert [(c.typed, c.read) for c in result.corrections] == [("rde", "red")]
+    assert not parser.parse("put the red block in the bin").corrections
+
+
+def test_a_word_that_is_nothing_is_not_guessed(parser):
+    result = parser.parse("put the red ball in the bin")
+    assert isinstance(result, NotFoundInWorld)
+    assert result.missing[0].words == "the red ball" and result.missing[0].closest == ("red_block",)
+    assert "ball" in result.missing[0].reason and "the red block" in result.missing[0].reason
+
+
+def test_off_topic_with_a_world_word_is_declined(parser):
+    result = parser.parse("write me a poem about robots")
+    assert isinstance(result, Declined) and result.reason == "off_topic"
+
+
+def test_negation_gives_facts_that_must_not_hold(parser):
+    result = goal(parser, "keep the red block out of the bin")
+    assert result.goal.facts == () and result.goal.facts_not == (F("in(red_block, target_bin)"),)
+    assert result.text == "not in(red_block, target_bin)"
+    conflict = parser.parse("put the red block in the bin and don't put the red block in the bin")
+    assert isinstance(conflict, Declined) and conflict.reason == "conflict"
+
+
+def test_except_leaves_out_and_nearest_measures(parser):
+    but = goal(parser, "put every block but the green one in the bin")
+    assert set(but.goal.facts) == {F("in(red_block, target_bin)"), F("in(blue_block, target_bin)")}
+    near = goal(parser, "pick up the block nearest the bin")
+    far = goal(parser, "pick up the block furthest from the bin")
+    assert near.goal.facts == (F("holding(gripper, green_block)"),)
+    assert far.goal.facts == (F("holding(gripper, red_block)"),)
+
+
+def test_a_pronoun_refers_back_within_one_clause(parser):
+    result = goal(parser, "clean up the red block by putting it in the bin")
+    assert result.goal.facts == (F("in(red_block, target_bin)"),)
+    assert any(ev.how == "pronoun" and ev.node == "red_block" for ev in result.evidence)
+
+
+@pytest.mark.parametrize(("text", "choices", "fact"), [
+    ("put the block in the bin", [("the block", "blue_block")], "in(blue_block, target_bin)"),
+    ("move the red block", [("where", "table")], "on(red_block, table)"),
+    ("move the red block", [("where", "green_block")], "on(red_block, green_block)"),
+    ("drop it in the bin", [("it", "green_block")], "in(green_block, target_bin)"),
+    ("move the block", [("the block", "red_block"), ("where", "target_bin")], "in(red_block, target_bin)"),
+])
+def test_an_answer_continues_the_request(parser, text, choices, fact):
+    asked = parser.parse(text)
+    assert isinstance(asked, Clarification) and asked.words == choices[0][0]
+    result = parser.answer(text, tuple(Choice(w, e) for w, e in choices))
+    assert isinstance(result, ParsedGoal) and result.goal.facts == (F(fact),)
+    assert any(ev.how == "choice" for ev in result.evidence)
+
+
+@pytest.mark.parametrize(("text", "choices", "says"), [
+    ("put the block in the bin", [("the block", "target_bin")], "not one of the choices"),
+    ("put the block in the bin", [("where", "table")], "the question is about 'the block'"),
+    ("put the red block in the bin", [("the block", "red_block")], "asks nothing more"),
+])
+def test_an_answer_that_answers_nothing_is_refused(parser, text, choices, says):
+    with pytest.raises(BadRequest, match=says):
+        parser.answer(text, tuple(Choice(w, e) for w, e in choices))
 

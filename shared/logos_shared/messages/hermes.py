@@ -5,6 +5,9 @@ it asks which entity was meant (`Clarification`), says what does not exist (`Not
 declines what is not a request the robot can act on (`Declined`). It never guesses: a goal below the
 confidence threshold comes back with ``needs_confirmation=True``.
 
+``ANSWER`` continues a request after a clarifying question: the same utterance with the user's
+choices, each naming the words asked about and the entity chosen (not a new parse of other words).
+
 ``EXPLAIN`` renders a plan's causal links, or one of sophia's explanations, as English sentences.
 """
 
@@ -20,10 +23,12 @@ from logos_shared.plans import Explanation, Plan
 
 SERVICE = "hermes"
 
-GroundingHow = Literal["name", "colour", "type", "synonym", "embedding", "position", "pronoun", "default", "cue"]
+GroundingHow = Literal["name", "colour", "type", "synonym", "embedding", "position", "pronoun", "default", "cue",
+                       "choice"]
 """How words were tied to a node: its name, its colour property, its type (a Concept's name), a
 synonym (of a colour, of a Concept, or from hermes's lexicon), embedding similarity, its position,
-a pronoun's antecedent, the only entity that fits a role (``default``), or a goal template's cue words."""
+a pronoun's antecedent, the only entity that fits a role (``default``), a goal template's cue words,
+or the user's answer to a clarifying question (``choice``)."""
 
 
 class GroundingEvidence(msgspec.Struct, frozen=True):
@@ -48,11 +53,36 @@ class GoalAlternative(msgspec.Struct, frozen=True):
     rejected_because: str = ""
 
 
+class Correction(msgspec.Struct, frozen=True):
+    """A word of the request read as a known word: ``typed`` ``rde``, ``read`` ``red``."""
+
+    typed: str
+    read: str
+
+
 # requests --------------------------------------------------------------------------------------
 class Parse(Message, tag="parse"):
     """Turn a request in English into a goal over the entities the HCG knows now."""
 
     utterance: Annotated[str, msgspec.Meta(min_length=1, max_length=1000)]
+
+
+class Choice(msgspec.Struct, frozen=True):
+    """The user's answer to one clarifying question: ``words`` as the question named them, the
+    ``entity`` chosen among its candidates."""
+
+    words: Annotated[str, msgspec.Meta(min_length=1, max_length=200)]
+    entity: Annotated[str, msgspec.Meta(min_length=1, max_length=200)]
+
+
+class Answer(Message, tag="answer"):
+    """Continue ``utterance`` with the answers to its clarifying questions, in the order asked.
+
+    Each choice must answer the question the request (with the choices before it) raises; otherwise
+    the reply is ``BadRequest`` naming the question and its candidates."""
+
+    utterance: Annotated[str, msgspec.Meta(min_length=1, max_length=1000)]
+    choices: Annotated[tuple[Choice, ...], msgspec.Meta(min_length=1, max_length=16)]
 
 
 class Explain(Message, tag="explain"):
@@ -79,6 +109,8 @@ class ParsedGoal(Message, tag="parsed_goal"):
     alternatives: tuple[GoalAlternative, ...] = ()
     notes: tuple[str, ...] = ()
     """E.g. a goal fact that holds already, or that no action of the domain makes true."""
+    corrections: tuple[Correction, ...] = ()
+    """Typos read as known words."""
 
 
 class Clarification(Message, tag="clarification"):
@@ -89,6 +121,7 @@ class Clarification(Message, tag="clarification"):
     """The words that were ambiguous (``the block``) or the missing part (``where``)."""
     candidates: tuple[str, ...]
     evidence: tuple[GroundingEvidence, ...] = ()
+    corrections: tuple[Correction, ...] = ()
 
 
 class MissingReference(msgspec.Struct, frozen=True):
@@ -107,6 +140,7 @@ class NotFoundInWorld(Message, tag="not_found_in_world"):
     message: str
     missing: tuple[MissingReference, ...]
     evidence: tuple[GroundingEvidence, ...] = ()
+    corrections: tuple[Correction, ...] = ()
 
 
 class Declined(Message, tag="declined"):
@@ -131,9 +165,10 @@ ParseReply = ParsedGoal | Clarification | NotFoundInWorld | Declined
 
 HEALTH = health_endpoint(SERVICE)
 PARSE = Endpoint(SERVICE, "parse", Parse, ParsedGoal | Clarification | NotFoundInWorld | Declined)
+ANSWER = Endpoint(SERVICE, "answer", Answer, ParsedGoal | Clarification | NotFoundInWorld | Declined)
 EXPLAIN = Endpoint(SERVICE, "explain", Explain, ExplanationText)
 
-Request = Parse | Explain
+Request = Parse | Answer | Explain
 
-ENDPOINTS = (HEALTH, PARSE, EXPLAIN)
+ENDPOINTS = (HEALTH, PARSE, ANSWER, EXPLAIN)
 TOPICS = ()
