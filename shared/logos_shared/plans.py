@@ -201,5 +201,151 @@ class NotOrdered(msgspec.Struct, frozen=True, tag="not_ordered"):
         return f"{self.labels[0]} need not precede {self.labels[1]}"
 
 
-Explanation = StepJustification | StepNotNeeded | OrderingExplanation | NotOrdered
-"""An answer to "why this step?" or "why this order?"."""
+class Citation(msgspec.Struct, frozen=True):
+    """An HCG node an answer rests on: its uuid and what it is (``step 2 Grasp(…) of plan 1a2b…``,
+    ``state in(red_block, target_bin)``, ``schema Grasp``, ``entity red_block``)."""
+
+    uuid: str
+    node: str
+
+
+class AlternativeComparison(msgspec.Struct, frozen=True, tag="alternative_comparison"):
+    """Why step ``step`` (``chosen``) rather than ``alternative``: the goal planned again with the
+    alternative forced in, compared by feasibility and cost.
+
+    ``verdict``: ``infeasible`` (no plan uses the alternative: ``reason`` says why, ``missing`` lists
+    its preconditions that cannot be reached), ``costlier``, ``as_good`` or ``cheaper`` (than
+    ``cost``). ``lost_links``: the causal links the chosen step provides that the alternative does not;
+    ``not_ready``: the alternative's preconditions that do not hold where the chosen step stands."""
+
+    step: int
+    chosen: str
+    alternative: str
+    verdict: Literal["infeasible", "costlier", "as_good", "cheaper"]
+    cost: float
+    alternative_cost: float | None = None
+    alternative_steps: tuple[str, ...] = ()
+    lost_links: tuple[CausalLink, ...] = ()
+    not_ready: tuple[Fact, ...] = ()
+    missing: tuple[Fact, ...] = ()
+    reason: str = ""
+    failure: str = ""
+    """A failure of the alternative recorded in the HCG for the same goal (a rehearsal in the physics)."""
+    cites: tuple[Citation, ...] = ()
+
+    def __str__(self) -> str:
+        if self.verdict == "infeasible":
+            return f"{self.alternative} cannot replace {self.chosen}: {self.reason}"
+        lost = "; ".join(f"{self.chosen} makes {l.literal} true for {step_label(l.consumer)}" for l in self.lost_links)
+        return (f"with {self.alternative} instead of {self.chosen} the plan costs {self.alternative_cost:g} "
+                f"rather than {self.cost:g} ({self.verdict})" + (f"; {lost}" if lost else ""))
+
+
+class NoPlanExplanation(msgspec.Struct, frozen=True, tag="no_plan_explanation"):
+    """Why no plan reaches the goal: ``core``, a minimal set of its facts that no plan reaches together
+    (each one needed for that); ``uncaused``: goal facts no action of the domain makes true (and that do
+    not hold now); ``relaxation``: the fewest goal facts to give up for a plan to exist, with that plan
+    (``relaxed_steps``, ``relaxed_cost``); empty when giving up facts does not help."""
+
+    goal_facts: tuple[Fact, ...]
+    core: tuple[Fact, ...]
+    reason: str
+    uncaused: tuple[Fact, ...] = ()
+    relaxation: tuple[Fact, ...] = ()
+    relaxed_steps: tuple[str, ...] = ()
+    relaxed_cost: float | None = None
+    cites: tuple[Citation, ...] = ()
+
+    def __str__(self) -> str:
+        text = f"no plan reaches {', '.join(map(str, self.core))} together: {self.reason}"
+        if self.relaxation:
+            text += (f"; without {', '.join(map(str, self.relaxation))} a plan of {len(self.relaxed_steps)} steps "
+                     f"(cost {self.relaxed_cost:g}) exists")
+        return text
+
+
+class PlanExists(msgspec.Struct, frozen=True, tag="plan_exists"):
+    """The goal asked about does have a plan now: its steps and cost."""
+
+    goal_facts: tuple[Fact, ...]
+    steps: tuple[str, ...]
+    cost: float
+    cites: tuple[Citation, ...] = ()
+
+    def __str__(self) -> str:
+        return f"there is a plan: {'; '.join(self.steps) or 'nothing to do'} (cost {self.cost:g})"
+
+
+class Replacement(msgspec.Struct, frozen=True):
+    """Why plan ``plan_id`` was replaced by ``replaced_by``.
+
+    ``kind='rehearsal'``: step ``step`` failed in the rehearsal (``failure``, the physics' account)
+    and was excluded; ``kind='observation'``: after the steps done, the world showed ``contradicted``
+    facts false that the plan had caused (and ``unexpected`` facts true); ``links`` are the plan's
+    causal links whose facts the observation contradicted, from the step that made them to the step
+    that still needed them."""
+
+    plan_id: str
+    replaced_by: str
+    kind: Literal["rehearsal", "observation"]
+    step: int | None = None
+    signature: str = ""
+    failure: str = ""
+    contradicted: tuple[Fact, ...] = ()
+    unexpected: tuple[Fact, ...] = ()
+    links: tuple[CausalLink, ...] = ()
+    steps: tuple[str, ...] = ()
+    """The signatures of the replaced plan's steps (to name the producers and consumers of ``links``)."""
+
+
+class ReplanExplanation(msgspec.Struct, frozen=True, tag="replan_explanation"):
+    """Why the plans of one goal replaced each other, in order (none: the first plan was kept)."""
+
+    goal_id: str
+    plans: tuple[str, ...]
+    replacements: tuple[Replacement, ...]
+    cites: tuple[Citation, ...] = ()
+
+    def __str__(self) -> str:
+        if not self.replacements:
+            return f"goal {self.goal_id} was not replanned: its first plan was kept"
+        out = []
+        for r in self.replacements:
+            if r.kind == "rehearsal":
+                out.append(f"plan {r.plan_id[:8]} was replaced by {r.replaced_by[:8]}: the rehearsal of {r.signature} "
+                           f"failed ({r.failure})")
+            else:
+                out.append(f"plan {r.plan_id[:8]} was replaced by {r.replaced_by[:8]}: the observation contradicted "
+                           + (", ".join(str(l) for l in r.links) or ", ".join(map(str, r.contradicted))))
+        return "\n".join(out)
+
+
+class WhatIf(msgspec.Struct, frozen=True, tag="what_if"):
+    """The plan for a goal if the current state were changed (``added`` true, ``removed`` false),
+    beside the plan from the current state; nothing executed, nothing written."""
+
+    added: tuple[Fact, ...]
+    removed: tuple[Fact, ...]
+    goal_facts: tuple[Fact, ...]
+    feasible: bool
+    steps: tuple[str, ...] = ()
+    cost: float | None = None
+    reason: str = ""
+    current_feasible: bool = False
+    current_steps: tuple[str, ...] = ()
+    current_cost: float | None = None
+    cites: tuple[Citation, ...] = ()
+
+    def __str__(self) -> str:
+        change = ", ".join([str(f) for f in self.added] + [f"not {f}" for f in self.removed])
+        then = (f"a plan of {len(self.steps)} steps, cost {self.cost:g}" if self.feasible
+                else f"no plan ({self.reason})")
+        now = (f"{len(self.current_steps)} steps, cost {self.current_cost:g}" if self.current_feasible
+               else "no plan")
+        return f"if {change}: {then}; now: {now}"
+
+
+Explanation = (StepJustification | StepNotNeeded | OrderingExplanation | NotOrdered | AlternativeComparison
+               | NoPlanExplanation | PlanExists | ReplanExplanation | WhatIf)
+"""An answer to "why this step?", "why this order?", "why not that step?", "why is there no plan?",
+"why did you replan?" or "what if …?"."""

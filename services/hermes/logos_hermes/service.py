@@ -75,7 +75,7 @@ class HermesService:
         """The request continued with the user's answers to its clarifying questions."""
         return self._current().answer(utterance, choices)
 
-    def explain(self, plan: Plan, answer: Explanation | None = None) -> list[str]:
+    def explain(self, plan: Plan | None, answer: Explanation | None = None) -> list[str]:
         world = self.world
         if world is None:
             try:

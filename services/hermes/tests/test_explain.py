@@ -81,3 +81,44 @@ def test_threat_orderings_are_explained(plan):
     text = r.reason(o.before, o.after, reason)
     assert plan.steps[reason.threat].signature in text and "makes it false that" in text
     assert "must come" in text
+
+
+def _counterfactual(domain_model):
+    from logos_shared import records
+    from logos_shared.ontology import default_domain_path, load_domain
+    from logos_sophia import counterfactual
+
+    uuids = records.domain_uuids(load_domain(default_domain_path()).upsert_nodes)
+    return counterfactual, counterfactual.Citer(uuids, (s.name for s in domain_model.schemas))
+
+
+def test_why_rather_than_in_english(domain_model):
+    from logos_sophia.planning import solve
+
+    cf, citer = _counterfactual(domain_model)
+    goal = Goal(facts=(Fact("in", ("red_block", "target_bin")),))
+    plan = solve(domain_model, goal, quality="small-optimal").plan
+    other = cf.compare_alternative(domain_model, goal, plan, 0, cf.ground_step(
+        domain_model, "MoveToPreGrasp(gripper, home, blue_block)"), plan_id="8c7a4d0e-0000-4000-8000-000000000001", citer=citer)
+    text = " ".join(explain(plan, other))
+    assert "rather than MoveToPreGrasp(gripper, home, blue_block)" in text and "costs 5, more than 4" in text
+    assert "MoveToPreGrasp(gripper, home, red_block) moves the gripper" in text or "red block" in text
+    assert "MoveToPreGrasp(gripper, home, blue_block) does not" in text
+    assert all(c.uuid in text for c in other.cites)
+    dead_end = cf.compare_alternative(domain_model, goal, plan, 1, cf.ground_step(
+        domain_model, "Grasp(gripper, blue_block, table)"), plan_id="8c7a4d0e-0000-4000-8000-000000000001", citer=citer)
+    assert "cannot take the place of" in explain(plan, dead_end)[0]
+
+
+def test_why_no_plan_and_what_if_in_english(domain_model):
+    cf, citer = _counterfactual(domain_model)
+    stuck = cf.explain_no_plan(domain_model, Goal(facts=(Fact("in", ("red_block", "target_bin")),
+                                                         Fact("holding", ("gripper", "red_block")))), citer=citer)
+    text = " ".join(explain(None, stuck))
+    assert text.startswith("No plan reaches a state where") and "together" in text and "Giving up that" in text
+    assert all(c.uuid in text for c in stuck.cites)
+    supposed = cf.what_if(domain_model, Goal(facts=(Fact("in", ("blue_block", "target_bin")),)),
+                          [Fact("in", ("blue_block", "target_bin"))], [], citer=citer)
+    sentences = explain(None, supposed)
+    assert sentences[0].startswith("If the blue block") and "no step" in sentences[0]
+    assert "nothing was executed or written" in sentences[1]

@@ -186,13 +186,16 @@ class GoalRunner:
         return header
 
     @staticmethod
-    def _status(header: PlanHeader, status: str, *steps: StoredStep, description: str = "") -> GraphChange:
-        """The change that sets a plan's status (and some of its steps')."""
-        header = msgspec.structs.replace(header, status=status, description=description or header.description)
+    def _status(header: PlanHeader, status: str, *steps: StoredStep, description: str = "",
+                **observed: tuple[Fact, ...]) -> GraphChange:
+        """The change that sets a plan's status (and some of its steps'); ``observed``: the header's
+        ``contradicted`` / ``unexpected`` facts."""
+        header = msgspec.structs.replace(header, status=status, description=description or header.description,
+                                         **observed)
         return records.status_change(header, steps)
 
     def _record_failure(self, plan_id, header, plan, idx, why) -> None:
-        failed = StoredStep(plan.steps[idx], "failed", f"imagined failure: {why}")
+        failed = StoredStep(plan.steps[idx], "failed", f"{records.IMAGINED_FAILURE} {why}")
         self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
     def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
@@ -246,7 +249,8 @@ class GoalRunner:
         text = (f"observed state differs from what the plan caused {where}: "
                 f"missing {', '.join(map(str, missing)) or 'nothing'}; unexpected {', '.join(map(str, extra)) or 'nothing'}")
         record.attempts[-1].outcome = f"mismatch {where}"
-        self.graph.commit(self._status(header, "failed", description=text), f"{plan_id} interrupted")
+        self.graph.commit(self._status(header, "failed", description=text, contradicted=tuple(missing),
+                                       unexpected=tuple(extra)), f"{plan_id} interrupted")
         if frozenset(model.facts) != observed:
             self.graph.commit(records.state_move(model.facts, observed, uuids), "observed state")
         about = _about(plan.steps[index]) if index < len(plan.steps) else {}

@@ -8,6 +8,8 @@ import threading
 from collections.abc import Mapping, Sequence
 from datetime import datetime, timezone
 
+import msgspec
+
 from logos_shared.domain import DomainModel
 from logos_shared.errors import BadRequest, InvalidChange, LogosError, NotFound
 from logos_shared.facts import Fact
@@ -20,7 +22,7 @@ from logos_shared import records
 from logos_shared.plans import Plan
 from logos_shared.records import PlanHeader
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
-from logos_sophia import recovery
+from logos_sophia import counterfactual, recovery
 from logos_sophia.goals import GoalQueue
 from logos_sophia.loop import GoalRecord, GoalRunner
 from logos_sophia import pddl_import
@@ -121,6 +123,10 @@ class SophiaNode(Node):
         self.serve(msg.GET_GOAL, self.get_goal)
         self.serve(msg.EXPLAIN_STEP, self.explain_step)
         self.serve(msg.EXPLAIN_ORDER, self.explain_order)
+        self.serve(msg.EXPLAIN_INSTEAD, self.explain_instead)
+        self.serve(msg.EXPLAIN_REPLAN, self.explain_replan)
+        self.serve(msg.EXPLAIN_NO_PLAN, self.explain_no_plan)
+        self.serve(msg.EXPLAIN_WHAT_IF, self.explain_what_if)
 
     def on_cleanup(self) -> None:
         queue = getattr(self, "queue", None)
@@ -267,10 +273,13 @@ class SophiaNode(Node):
             plan = self.plans[plan_id] = self._load_plan(plan_id)
         return plan
 
+    def _stored(self, plan_id: str) -> records.StoredPlan:
+        reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
+        return records.stored_plan(plan_id, reply.nodes, reply.rels)
+
     def _load_plan(self, plan_id: str) -> Plan:
         """Rebuild a plan from the HCG: its steps with their states; causal links are recomputed."""
-        reply = self.bus.call(hcg.GET_PLAN, hcg.GetPlan(plan=plan_id))
-        stored = records.stored_plan(plan_id, reply.nodes, reply.rels)
+        stored = self._stored(plan_id)
         steps = [s.step for s in stored.steps]
         goal = stored.header.goal
         produced: set[Fact] = set()
@@ -291,6 +300,67 @@ class SophiaNode(Node):
         self._check_step(plan, req.before)
         self._check_step(plan, req.after)
         return msg.ExplanationReply(plan=plan, answer=explain_order(plan, req.before, req.after))
+
+    def _citer(self) -> tuple[DomainModel, counterfactual.Citer]:
+        model, uuids = self.graph.domain()
+        return model, counterfactual.Citer(uuids, (s.name for s in model.schemas))
+
+    def _goal_plans(self, stored: records.StoredPlan) -> list[records.StoredPlan]:
+        """The plans of the same goal, oldest first (only this one when it has no goal id)."""
+        goal_id = stored.header.goal_id
+        if not goal_id:
+            return [stored]
+        headers = [h for h in records.plan_headers(self.bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes)
+                   if h.goal_id == goal_id]
+        headers.sort(key=lambda h: h.created_at)
+        return [stored if h.plan_id == stored.header.plan_id else self._stored(h.plan_id) for h in headers]
+
+    def explain_instead(self, req: msg.ExplainInstead) -> msg.ExplanationReply:
+        plan = self._plan(req.plan_id)
+        self._check_step(plan, req.step)
+        stored = self._stored(req.plan_id)
+        model, citer = self._citer()
+        if bool(req.instead) == bool(req.achieving):
+            raise BadRequest("give the alternative step either as a signature (instead) or as facts it makes true "
+                             "(achieving), not both or neither", field="instead")
+        try:
+            alternative = (counterfactual.ground_step(model, req.instead) if req.instead
+                           else counterfactual.alternative_for(model, plan, req.step, req.achieving))
+            answer = counterfactual.compare_alternative(model, stored.header.goal, plan, req.step, alternative,
+                                                        plan_id=req.plan_id, citer=citer)
+        except (ValueError, PlanningModelError) as exc:
+            raise BadRequest(str(exc), field="instead") from exc
+        failed = next((s for p in self._goal_plans(stored) for s in p.steps if s.status == "failed"
+                       and s.step.signature == alternative.signature
+                       and s.description.startswith(records.IMAGINED_FAILURE)), None)
+        if failed is not None:
+            answer = msgspec.structs.replace(answer, failure=failed.description[len(records.IMAGINED_FAILURE):].strip())
+        return msg.ExplanationReply(plan=plan, answer=answer)
+
+    def explain_replan(self, req: msg.ExplainReplan) -> msg.ExplanationReply:
+        stored = self._stored(req.plan_id)
+        plans = [(p, self._plan(p.header.plan_id)) for p in self._goal_plans(stored)]
+        _, citer = self._citer()
+        answer = counterfactual.explain_replan(stored.header.goal_id, plans, citer)
+        return msg.ExplanationReply(plan=self._plan(req.plan_id), answer=answer)
+
+    def explain_no_plan(self, req: msg.ExplainNoPlan) -> msg.ExplanationReply:
+        model, citer = self._citer()
+        try:
+            answer = counterfactual.explain_no_plan(model, req.goal, citer=citer, time_limit=req.time_limit_s)
+        except PlanningModelError as exc:
+            raise BadRequest(f"the goal does not fit the domain: {exc}", field="goal") from exc
+        return msg.ExplanationReply(answer=answer)
+
+    def explain_what_if(self, req: msg.ExplainWhatIf) -> msg.ExplanationReply:
+        """Plans on a copy of the current state; writes nothing."""
+        model, citer = self._citer()
+        try:
+            answer = counterfactual.what_if(model, req.goal, req.added, req.removed, citer=citer,
+                                            time_limit=req.time_limit_s)
+        except PlanningModelError as exc:
+            raise BadRequest(f"the goal or the change does not fit the domain: {exc}", field="goal") from exc
+        return msg.ExplanationReply(answer=answer)
 
     @staticmethod
     def _check_step(plan: Plan, index: int) -> None:

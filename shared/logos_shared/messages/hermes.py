@@ -86,10 +86,11 @@ class Answer(Message, tag="answer"):
 
 
 class Explain(Message, tag="explain"):
-    """Render a plan in English: one sentence per causal link, or the given answer of sophia's
-    ``explain_step`` / ``explain_order`` about that plan."""
+    """Render a plan in English: one sentence per causal link, or the given answer of one of sophia's
+    ``explain_*`` endpoints (about that plan, or about a goal)."""
 
-    plan: Plan
+    plan: Plan | None = None
+    """The plan the answer is about (none for answers about a goal: why no plan, what if)."""
     answer: Explanation | None = None
 
 

@@ -103,9 +103,47 @@ class ExplainOrder(Message, tag="explain_order"):
     after: Annotated[int, msgspec.Meta(ge=0)]
 
 
+class ExplainInstead(Message, tag="explain_instead"):
+    """Why step `step` of a plan rather than `instead` (a step signature such as
+    ``MoveToPreGrasp(gripper, home, blue_block)``), or rather than a step that makes `achieving` true
+    there (what hermes grounds "go straight to the red block" to)? The goal is planned again with the
+    alternative in that place. Exactly one of the two is given."""
+
+    plan_id: str
+    step: Annotated[int, msgspec.Meta(ge=0)]
+    instead: Annotated[str, msgspec.Meta(max_length=500)] = ""
+    achieving: tuple[Fact, ...] = ()
+
+
+class ExplainReplan(Message, tag="explain_replan"):
+    """Why was the goal of this plan replanned: for each plan of the goal that gave way to the next,
+    the failed rehearsal or the observation that contradicted its causal links."""
+
+    plan_id: str
+
+
+class ExplainNoPlan(Message, tag="explain_no_plan"):
+    """Why is there no plan for this goal from the current state (or, if there is one, the plan)?"""
+
+    goal: Goal
+    time_limit_s: Seconds = 5.0
+    """For each of the planner calls the answer takes."""
+
+
+class ExplainWhatIf(Message, tag="explain_what_if"):
+    """The plan for `goal` if the current state had `added` true and `removed` false: planned on a copy
+    of the state, nothing executed, nothing written to the HCG."""
+
+    goal: Goal
+    added: tuple[Fact, ...] = ()
+    removed: tuple[Fact, ...] = ()
+    time_limit_s: Seconds = 5.0
+
+
 class ExplanationReply(Message, tag="explanation"):
-    plan: Plan
     answer: Explanation
+    plan: Plan | None = None
+    """The plan the answer is about (none for answers about a goal: no plan, what if)."""
 
 
 Stage = Literal[
@@ -146,10 +184,16 @@ ACHIEVE = Endpoint(SERVICE, "achieve", Achieve, AchieveAccepted)
 GET_GOAL = Endpoint(SERVICE, "get_goal", GetGoal, GoalReport)
 EXPLAIN_STEP = Endpoint(SERVICE, "explain_step", ExplainStep, ExplanationReply)
 EXPLAIN_ORDER = Endpoint(SERVICE, "explain_order", ExplainOrder, ExplanationReply)
+EXPLAIN_INSTEAD = Endpoint(SERVICE, "explain_instead", ExplainInstead, ExplanationReply)
+EXPLAIN_REPLAN = Endpoint(SERVICE, "explain_replan", ExplainReplan, ExplanationReply)
+EXPLAIN_NO_PLAN = Endpoint(SERVICE, "explain_no_plan", ExplainNoPlan, ExplanationReply)
+EXPLAIN_WHAT_IF = Endpoint(SERVICE, "explain_what_if", ExplainWhatIf, ExplanationReply)
 
 PROGRESS = Topic("sophia/progress", Progress)
 
-Request = PlanGoal | PlanPddl | Achieve | GetGoal | ExplainStep | ExplainOrder
+Request = (PlanGoal | PlanPddl | Achieve | GetGoal | ExplainStep | ExplainOrder | ExplainInstead | ExplainReplan
+           | ExplainNoPlan | ExplainWhatIf)
 
-ENDPOINTS = (HEALTH, PLAN, PLAN_PDDL, ACHIEVE, GET_GOAL, EXPLAIN_STEP, EXPLAIN_ORDER)
+ENDPOINTS = (HEALTH, PLAN, PLAN_PDDL, ACHIEVE, GET_GOAL, EXPLAIN_STEP, EXPLAIN_ORDER, EXPLAIN_INSTEAD, EXPLAIN_REPLAN,
+             EXPLAIN_NO_PLAN, EXPLAIN_WHAT_IF)
 TOPICS = (PROGRESS,)

@@ -39,6 +39,7 @@ from logos_shared.records.facts import (
     state_uuid,
 )
 from logos_shared.records.plans import (
+    IMAGINED_FAILURE,
     PlanHeader,
     StoredPlan,
     StoredStep,
@@ -55,7 +56,7 @@ from logos_shared.records.plans import (
 from logos_shared.records.schemas import domain_model, domain_uuids, model_change, schema_of, schema_records
 
 __all__ = [
-    "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "StoredPlan", "StoredStep", "Taxonomy",
+    "IMAGINED_FAILURE", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "StoredPlan", "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
     "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "plan_header",
     "plan_headers", "plan_node", "step_node", "schema_of", "scope_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",

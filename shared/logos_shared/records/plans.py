@@ -64,6 +64,10 @@ class PlanHeader(msgspec.Struct, frozen=True):
     goal_id: str = ""
     created_at: str = ""
     description: str = ""
+    contradicted: tuple[Fact, ...] = ()
+    """Given up on observation: the facts it had caused that the world showed false."""
+    unexpected: tuple[Fact, ...] = ()
+    """Given up on observation: the facts the world showed true against what it had caused."""
 
     @property
     def name(self) -> str:
@@ -73,6 +77,10 @@ class PlanHeader(msgspec.Struct, frozen=True):
     def new(cls, plan_id: str, plan: Plan, goal: Goal, status: PlanStatus = "validated",
             goal_id: str = "") -> PlanHeader:
         return cls(plan_id, goal, status, float(plan.cost), goal_id, now())
+
+
+IMAGINED_FAILURE = "imagined failure:"
+"""How a step's description starts when its rehearsal failed (the physics' account follows)."""
 
 
 class StoredStep(msgspec.Struct, frozen=True):
@@ -96,7 +104,9 @@ def plan_node(header: PlanHeader) -> NodeRecord:
     goal = [str(f) for f in header.goal.facts] + [f"not {f}" for f in header.goal.facts_not]
     props = {"name": header.name, "goal": goal, "cost": float(header.cost), "status": header.status}
     put(props, goal_id=header.goal_id or None, created_at=header.created_at or None,
-        description=header.description[:500] or None)
+        description=header.description[:500] or None,
+        contradicted=[str(f) for f in header.contradicted] or None,
+        unexpected=[str(f) for f in header.unexpected] or None)
     return NodeRecord(header.plan_id, (PLAN,), props)
 
 
@@ -175,9 +185,16 @@ def plan_header(node: NodeRecord) -> PlanHeader:
     status = props.text("status")
     if status not in PlanStatus.__args__:
         raise props.fail("status", f"{status!r} is not one of {', '.join(PlanStatus.__args__)}")
+    observed = {}
+    for prop in ("contradicted", "unexpected"):
+        try:
+            observed[prop] = tuple(Fact.parse(t) for t in props.texts(prop))
+        except ValueError as exc:
+            raise props.fail(prop, str(exc)) from exc
     return PlanHeader(plan_id=node.uuid, goal=Goal(tuple(facts), tuple(facts_not)), status=status,
                       cost=props.number("cost", 0.0), goal_id=props.text("goal_id", ""),
-                      created_at=props.text("created_at", ""), description=props.text("description", ""))
+                      created_at=props.text("created_at", ""), description=props.text("description", ""),
+                      **observed)
 
 
 def stored_step(node: NodeRecord, conditions: Mapping[str, tuple[Fact, ...]]) -> StoredStep:
