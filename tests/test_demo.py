@@ -146,6 +146,16 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     assert result.returncode == 0, out + result.stderr
     assert re.search(r"rehearsal of MoveToPlace\(.*\) failed: Collision\(with_body='pillar'", out)
     assert "MoveToPlaceViaWaypoint" in out and "goal achieved" in out
+    final = json.loads(logos(user, "--json", "plans").stdout)["plans"][0]["uuid"]
+    replan = json.loads(logos(user, "--json", "why", final, "--replan").stdout)
+    assert [r["kind"] for r in replan["answer"]["replacements"]] == ["rehearsal"]
+    assert "pillar" in replan["answer"]["replacements"][0]["failure"]
+    assert "rehearsal of MoveToPlace(" in " ".join(replan["sentences"])
+    direct = logos(user, "--json", "why", final, "2", "--instead", "MoveToPlace(gripper, red_block, red_block, target_bin)")
+    assert direct.returncode == 0, direct.stdout + direct.stderr
+    answer = json.loads(direct.stdout)["answer"]
+    assert answer["chosen"].startswith("MoveToPlaceViaWaypoint") and "pillar" in answer["failure"]
+    assert answer["verdict"] == "cheaper"  # cheaper on paper; the physics is what rules it out
     failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
                          "RETURN s.action, s.description")
     assert any(row[0] == "MoveToPlace" and "pillar" in row[1] for row in failed)
@@ -187,6 +197,14 @@ def test_surprise_push_is_noticed_and_replanned(user, stack_up):
     mismatch = out.index(" mismatch ")
     assert "missing arm_at(gripper, red_block)" in out[mismatch:]
     assert out.index("replanning", mismatch) < out.index("goal achieved")
+    final = json.loads(logos(user, "--json", "plans").stdout)["plans"][0]["uuid"]
+    why = logos(user, "--json", "why", final, "--replan")
+    assert why.returncode == 0, why.stdout + why.stderr
+    replan = json.loads(why.stdout)
+    [replaced] = replan["answer"]["replacements"]
+    assert replaced["kind"] == "observation" and "arm_at(gripper, red_block)" in replaced["contradicted"]
+    assert {(l["producer"], l["consumer"]) for l in replaced["links"]} >= {(0, 1)}  # MoveToPreGrasp's link to Grasp
+    assert all(c["uuid"] in " ".join(replan["sentences"]) for c in replan["answer"]["cites"])
     assert_nothing_running(user)
 
 
@@ -468,6 +486,47 @@ def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(runnin
     wrong = logos(running, "plan", request, "--choose", "camera")
     assert wrong.returncode == 1 and "not one of the choices" in wrong.stderr
     assert "Traceback" not in wrong.stderr + chosen.stderr
+
+
+def test_why_not_what_if_and_instead_against_the_planner(running, stack_config):
+    """Each answer comes from sophia's planner over the live HCG, in English through hermes, citing uuids."""
+    stuck = logos(running, "--json", "why-not", "--formal", "in(red_block, target_bin); holding(gripper, red_block)")
+    assert stuck.returncode == 0, stuck.stdout + stuck.stderr
+    data = json.loads(stuck.stdout)
+    assert data["answer"]["type"] == "no_plan_explanation" and len(data["answer"]["core"]) == 2
+    assert len(data["answer"]["relaxation"]) == 1 and "Giving up that" in " ".join(data["sentences"])
+    assert all(c["uuid"] in " ".join(data["sentences"]) for c in data["answer"]["cites"])
+    fine = json.loads(logos(running, "--json", "why-not", "--formal", "arm_at(gripper, green_block)").stdout)
+    assert fine["answer"]["type"] == "plan_exists"
+    already_there = fine["answer"]["steps"] == []
+
+    with Bus(stack_config.bus) as bus:
+        before = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState()).facts
+    plans_before = json.loads(logos(running, "--json", "plans").stdout)["plans"]
+    there = logos(running, "--json", "what-if", "the gripper is at the green block",
+                  "--formal", "arm_at(gripper, green_block)")
+    assert there.returncode == 0, there.stdout + there.stderr
+    answer = json.loads(there.stdout)["answer"]
+    assert answer["added"] == ["arm_at(gripper, green_block)"] and answer["feasible"] and answer["steps"] == []
+    closed = json.loads(logos(running, "--json", "what-if", "not gripper_empty(gripper)",
+                              "--formal", "arm_at(gripper, green_block)").stdout)["answer"]
+    assert closed["removed"] == ["gripper_empty(gripper)"]
+    assert closed["feasible"] is already_there  # nothing opens a gripper that holds nothing
+    with Bus(stack_config.bus) as bus:
+        assert bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState()).facts == before  # nothing written
+    assert json.loads(logos(running, "--json", "plans").stdout)["plans"] == plans_before
+
+    planned = logos(running, "plan", "--formal", "arm_at(gripper, green_block)")
+    assert planned.returncode == 0, planned.stdout + planned.stderr
+    plan_id = json.loads(logos(running, "--json", "plans").stdout)["plans"][0]["uuid"]
+    other = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", "go to the blue block").stdout)
+    assert other["answer"]["verdict"] == "costlier" and "blue_block" in other["answer"]["alternative"]
+    assert any("does not" in s for s in other["sentences"])  # it loses the link to the goal
+    chosen = other["answer"]["chosen"]
+    same = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", chosen).stdout)
+    assert same["answer"]["verdict"] == "as_good"
+    bad = logos(running, "why", plan_id, "0", "--instead", "Grasp(gripper, nosuch, table)")
+    assert bad.returncode == 1 and "no entity 'nosuch'" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_logos_plan_pddl_refuses_what_the_hcg_cannot_hold(running, tmp_path):

@@ -196,8 +196,24 @@ def _plan_pddl(args, out: Output) -> int:
 def cmd_why(args, out: Output) -> int:
     from logos_shared.messages import sophia
 
+    if args.instead is not None and args.step is None:
+        out.error('--instead needs a STEP: logos why PLAN STEP --instead "<step>"')
+        return EXIT_USAGE
+    if (args.before is not None) + (args.instead is not None) + args.replan > 1:
+        out.error("give one of --before, --instead and --replan")
+        return EXIT_USAGE
     with _bus() as bus:
-        if args.before is not None:
+        if args.replan:
+            reply = bus.call(sophia.EXPLAIN_REPLAN, sophia.ExplainReplan(plan_id=args.plan), timeout=60)
+            answers = [reply.answer]
+        elif args.instead is not None:
+            from logos_apollo.language import alternative_step
+
+            instead, achieving = alternative_step(bus, args.instead)
+            reply = bus.call(sophia.EXPLAIN_INSTEAD, sophia.ExplainInstead(
+                plan_id=args.plan, step=args.step, instead=instead, achieving=achieving), timeout=60)
+            answers = [reply.answer]
+        elif args.before is not None:
             if args.step is None:
                 out.error("--before needs a STEP: logos why PLAN STEP_A --before STEP_B")
                 return EXIT_USAGE
@@ -221,6 +237,51 @@ def cmd_why(args, out: Output) -> int:
     for line in sentences:
         out.say(line)
     return EXIT_OK
+
+
+def _answer(out: Output, bus, goal, reply) -> int:
+    """Print one of sophia's answers about a goal, in English through hermes."""
+    from logos_apollo.language import render
+
+    sentences = render(bus, reply.plan, reply.answer)
+    out.data({"goal": goal, "answer": reply.answer, "sentences": sentences})
+    for line in sentences:
+        out.say(line)
+    return EXIT_OK
+
+
+def _goal_of(args, bus, out: Output):
+    from logos_apollo.client import parse_goal
+    from logos_apollo.language import understand
+
+    if args.formal:
+        return parse_goal(args.request)
+    return understand(bus, args.request, out, assume_yes=args.yes, choose=args.choose)
+
+
+def cmd_why_not(args, out: Output) -> int:
+    from logos_shared.messages import sophia
+
+    with _bus() as bus:
+        goal = _goal_of(args, bus, out)
+        if goal is None:
+            return EXIT_FAILED
+        reply = bus.call(sophia.EXPLAIN_NO_PLAN, sophia.ExplainNoPlan(goal=goal), timeout=120)
+        return _answer(out, bus, goal, reply)
+
+
+def cmd_what_if(args, out: Output) -> int:
+    from logos_apollo.language import supposed_change
+    from logos_shared.messages import sophia
+
+    with _bus() as bus:
+        added, removed = supposed_change(bus, args.change)
+        goal = _goal_of(args, bus, out)
+        if goal is None:
+            return EXIT_FAILED
+        reply = bus.call(sophia.EXPLAIN_WHAT_IF, sophia.ExplainWhatIf(goal=goal, added=added, removed=removed),
+                         timeout=120)
+        return _answer(out, bus, goal, reply)
 
 
 def cmd_state(args, out: Output) -> int:
@@ -325,7 +386,24 @@ def build_parser() -> argparse.ArgumentParser:
     why.add_argument("plan", help="plan id")
     why.add_argument("step", nargs="?", type=int, help="step index (all steps when omitted)")
     why.add_argument("--before", type=int, metavar="STEP_B", help="why STEP comes before STEP_B")
+    why.add_argument("--instead", metavar="STEP",
+                     help='why STEP rather than this step: a signature ("MoveToPreGrasp(gripper, home, blue_block)") '
+                          'or a sentence ("go straight to the blue block")')
+    why.add_argument("--replan", action="store_true", help="why the plan's goal was replanned, each replacement")
     why.set_defaults(run=cmd_why)
+    for name, fn, text in (("why-not", cmd_why_not, "why there is no plan for a request (or the plan there is)"),
+                           ("what-if", cmd_what_if, "the plan for a request if the current state were changed; "
+                                                    "nothing executed or written")):
+        cmd = sub.add_parser(name, help=text)
+        if name == "what-if":
+            cmd.add_argument("change", help='facts ("in(blue_block, target_bin); not on(blue_block, table)") or a '
+                                            'sentence ("the blue block is in the bin")')
+        cmd.add_argument("request", help='e.g. "put all the blocks in the bin"')
+        cmd.add_argument("--formal", action="store_true", help="the request is a formal goal")
+        cmd.add_argument("-y", "--yes", action="store_true", help="do not ask for confirmation")
+        cmd.add_argument("--choose", action="append", default=[], metavar="NAME",
+                         help="answer the next clarifying question with this entity")
+        cmd.set_defaults(run=fn)
     state = sub.add_parser("state", help="the current state of an entity, or of the world")
     state.add_argument("entity", nargs="?")
     state.set_defaults(run=cmd_state)

@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from collections.abc import Sequence
 
 from logos_apollo.output import Output
 from logos_shared.bus import Bus
 from logos_shared.domain import Goal
+from logos_shared.errors import BadRequest
+from logos_shared.facts import Fact
 from logos_shared.messages import hermes
 from logos_shared.plans import Explanation, Plan
 
+STEP_SIGNATURE = re.compile(r"\s*[A-Za-z_][\w-]*\s*\([^()]*\)\s*")
+"""``Schema(arg, …)``: an alternative step named by its signature rather than in words."""
 PARSE_TIMEOUT_S = 30.0
 """The first parse after the HCG changed reads hermes's world again from hcg-store."""
 
@@ -83,7 +88,34 @@ def _pick(question: hermes.Clarification, out: Output) -> str | None:
         out.say(f"  {answer!r} is not one of the choices")
 
 
-def render(bus: Bus, plan: Plan, answer: Explanation) -> list[str]:
+def _grounded(bus: Bus, text: str, what: str) -> Goal:
+    """The facts hermes reads in a sentence; BadRequest with hermes's reason when it reads none."""
+    reply = bus.call(hermes.PARSE, hermes.Parse(utterance=text), timeout=PARSE_TIMEOUT_S)
+    if not isinstance(reply, hermes.ParsedGoal):
+        why = reply.question if isinstance(reply, hermes.Clarification) else reply.message
+        raise BadRequest(f"{what} {text!r} names no facts hermes can ground: {why}", field=what)
+    return reply.goal
+
+
+def alternative_step(bus: Bus, text: str) -> tuple[str, tuple[Fact, ...]]:
+    """``--instead``: a step signature as given, or the facts a sentence's step should make true."""
+    if STEP_SIGNATURE.fullmatch(text):
+        return text.strip(), ()
+    return "", _grounded(bus, text, "the alternative step").facts
+
+
+def supposed_change(bus: Bus, text: str) -> tuple[tuple[Fact, ...], tuple[Fact, ...]]:
+    """A what-if change, (facts made true, facts made false): formal facts, else a sentence through hermes."""
+    from logos_apollo.client import parse_goal
+
+    try:
+        goal = parse_goal(text)
+    except ValueError:
+        goal = _grounded(bus, text, "the change")
+    return goal.facts, goal.facts_not
+
+
+def render(bus: Bus, plan: Plan | None, answer: Explanation) -> list[str]:
     """Sentences for an explanation: from hermes when it runs, else the structured answer's own text."""
     if bus.alive("hermes"):
         return list(bus.call(hermes.EXPLAIN, hermes.Explain(plan=plan, answer=answer)).sentences)
