@@ -148,12 +148,12 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     assert "MoveToPlaceViaWaypoint" in out and "goal achieved" in out
     final = json.loads(logos(user, "--json", "plans").stdout)["plans"][0]["uuid"]
     replan = json.loads(logos(user, "--json", "why", final, "--replan").stdout)
-    assert [r["kind"] for r in replan["answer"]["replacements"]] == ["rehearsal"]
-    assert "pillar" in replan["answer"]["replacements"][0]["failure"]
+    assert [r["kind"] for r in replan["answers"][0]["replacements"]] == ["rehearsal"]
+    assert "pillar" in replan["answers"][0]["replacements"][0]["failure"]
     assert "rehearsal of MoveToPlace(" in " ".join(replan["sentences"])
     direct = logos(user, "--json", "why", final, "2", "--instead", "MoveToPlace(gripper, red_block, red_block, target_bin)")
     assert direct.returncode == 0, direct.stdout + direct.stderr
-    answer = json.loads(direct.stdout)["answer"]
+    answer = json.loads(direct.stdout)["answers"][0]
     assert answer["chosen"].startswith("MoveToPlaceViaWaypoint") and "pillar" in answer["failure"]
     assert answer["verdict"] == "cheaper"  # cheaper on paper; the physics is what rules it out
     failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
@@ -201,10 +201,10 @@ def test_surprise_push_is_noticed_and_replanned(user, stack_up):
     why = logos(user, "--json", "why", final, "--replan")
     assert why.returncode == 0, why.stdout + why.stderr
     replan = json.loads(why.stdout)
-    [replaced] = replan["answer"]["replacements"]
+    [replaced] = replan["answers"][0]["replacements"]
     assert replaced["kind"] == "observation" and "arm_at(gripper, red_block)" in replaced["contradicted"]
     assert {(l["producer"], l["consumer"]) for l in replaced["links"]} >= {(0, 1)}  # MoveToPreGrasp's link to Grasp
-    assert all(c["uuid"] in " ".join(replan["sentences"]) for c in replan["answer"]["cites"])
+    assert all(c["uuid"] in " ".join(replan["sentences"]) for c in replan["answers"][0]["cites"])
     assert_nothing_running(user)
 
 
@@ -520,11 +520,11 @@ def test_why_not_what_if_and_instead_against_the_planner(running, stack_config):
     assert planned.returncode == 0, planned.stdout + planned.stderr
     plan_id = json.loads(logos(running, "--json", "plans").stdout)["plans"][0]["uuid"]
     other = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", "go to the blue block").stdout)
-    assert other["answer"]["verdict"] == "costlier" and "blue_block" in other["answer"]["alternative"]
+    assert other["answers"][0]["verdict"] == "costlier" and "blue_block" in other["answers"][0]["alternative"]
     assert any("does not" in s for s in other["sentences"])  # it loses the link to the goal
-    chosen = other["answer"]["chosen"]
+    chosen = other["answers"][0]["chosen"]
     same = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", chosen).stdout)
-    assert same["answer"]["verdict"] == "as_good"
+    assert same["answers"][0]["verdict"] == "as_good"
     bad = logos(running, "why", plan_id, "0", "--instead", "Grasp(gripper, nosuch, table)")
     assert bad.returncode == 1 and "no entity 'nosuch'" in bad.stderr and "Traceback" not in bad.stderr
 

@@ -615,13 +615,14 @@ class Parser:
         placed = [e for e in cands if e.x is not None and e not in ref.entities]
         if len(refs) != 1 or not placed:
             return Grounded(m, cands, [], 0.5)
-        sign = 1.0 if which == "nearest" else -1.0
-        ordered = sorted(placed, key=lambda e: sign * abs(e.x - refs[0].x))
-        best = ordered[:1] if len(ordered) < 2 or abs(abs(ordered[0].x - refs[0].x) - abs(ordered[1].x - refs[0].x)) \
-            > NEAR_TIE_M else ordered[:2]
+        ref_x = refs[0].x
+        distance = {e.name: abs(e.x - ref_x) for e in placed}
+        ordered = sorted(placed, key=lambda e: distance[e.name] if which == "nearest" else -distance[e.name])
+        # two candidates at the same distance stay two: the mention is then ambiguous, and asked about
+        best = [e for e in ordered if abs(distance[e.name] - distance[ordered[0].name]) <= NEAR_TIE_M]
         for e in best:
             evidence.append(GroundingEvidence(f"{which} {other.text}", e.name, "position", 0.9,
-                                              f"{abs(e.x - refs[0].x):.2f} m from {refs[0].phrase}"))
+                                              f"{distance[e.name]:.2f} m from {refs[0].phrase}"))
         return Grounded(m, best, [], 0.9)
 
     def _ground_by_embedding(self, m: Mention) -> Grounded:
