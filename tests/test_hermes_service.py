@@ -116,6 +116,19 @@ def test_explanation_names_every_causal_link(bus, hermes):
     assert why.sentences[-1].endswith("which the goal requires.")
 
 
+def test_answers_about_a_goal_cross_the_bus_without_a_plan(bus, hermes):
+    from logos_sophia import counterfactual
+
+    reply = bus.call(hcg.GET_DOMAIN_MODEL, hcg.GetDomainModel(), timeout=10)
+    citer = counterfactual.Citer(reply.uuids, (s.name for s in reply.model.schemas))
+    stuck = counterfactual.explain_no_plan(reply.model, Goal(facts=(Fact("in", ("red_block", "target_bin")),
+                                                                    Fact("holding", ("gripper", "red_block")))),
+                                           citer=citer)
+    text = bus.call(msg.EXPLAIN, msg.Explain(answer=stuck), timeout=10)
+    assert text.sentences[0].startswith("No plan reaches a state where the red block is in the target bin")
+    assert reply.uuids["red_block"] in text.sentences[-1]  # the entity's own HCG node, cited
+
+
 def test_hermes_without_hcg_store_replies_unavailable(lonely):
     """Started where no hcg-store answers, hermes still comes up and says why it cannot parse."""
     bus = lonely("logos_hermes.node", "hermes")

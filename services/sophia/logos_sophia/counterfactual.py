@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import time
 from collections.abc import Iterable, Mapping, Sequence
 
 import msgspec
@@ -35,6 +36,8 @@ from logos_sophia.planning import LimitReached, PlanFound, Unsolvable, solve
 
 TIME_LIMIT_S = 5.0
 """Per planner call of an explanation (several calls make one answer)."""
+BUDGET_CALLS = 8
+"""An answer about a goal takes at most this many planner calls' time limits in all."""
 MAX_CORE_FACTS = 12
 """Goals with more facts are not searched for a minimal core (the whole goal is reported)."""
 
@@ -278,6 +281,8 @@ def explain_no_plan(model: DomainModel, goal: Goal, *, citer: Citer,
                           cites=_cites(citer.facts(goal.facts) + citer.names(s.schema for s in whole.plan.steps)))
     uncaused = tuple(getattr(whole, "unreachable", ()))
 
+    deadline = time.monotonic() + BUDGET_CALLS * time_limit
+
     def solvable(part: Sequence[Fact]) -> PlanFound | None:
         result = _solve(model, model.facts, Goal(facts=tuple(part), facts_not=goal.facts_not), time_limit)
         return result if isinstance(result, PlanFound) else None
@@ -286,22 +291,18 @@ def explain_no_plan(model: DomainModel, goal: Goal, *, citer: Citer,
     if len(facts) <= MAX_CORE_FACTS:
         for f in facts:
             rest = [g for g in core if g != f]
-            if rest and solvable(rest) is None:
+            if time.monotonic() < deadline and rest and solvable(rest) is None:
                 core = rest
     relaxation: tuple[Fact, ...] = ()
     relaxed = None
-    for size in range(1, min(len(core), 3) + 1):
-        for dropped in itertools.combinations(core, size):
-            kept = [f for f in facts if f not in dropped]
-            if not kept:
-                continue
-            relaxed = solvable(kept)
-            if relaxed is not None:
-                relaxation = dropped
-                break
-        if relaxed is not None:
+    subsets = (d for size in range(1, min(len(core), 3) + 1) for d in itertools.combinations(core, size))
+    for dropped in subsets:
+        kept = [f for f in facts if f not in dropped]
+        if kept and time.monotonic() < deadline and (relaxed := solvable(kept)) is not None:
+            relaxation = dropped
             break
-    reason = _why(whole)
+    reason = _why(whole) + (" (the search for a smaller core or a relaxation stopped at its time budget)"
+                            if time.monotonic() >= deadline else "")
     cites = citer.facts(list(core) + list(uncaused))
     return NoPlanExplanation(
         goal_facts=goal.facts, core=tuple(core), reason=reason, uncaused=uncaused, relaxation=relaxation,
