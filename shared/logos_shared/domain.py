@@ -18,6 +18,17 @@ Vocabulary:
 * An ``Entity`` is a named object of a type; ``DomainModel.facts`` is the current state: the
   ground facts that hold (everything else is false).
 * A ``Goal`` lists facts that must hold and facts that must not hold.
+
+ADL (PDDL 2.2 level 1 with action costs) adds, beside those STRIPS fields:
+
+* a ``Condition`` formula (``Atom``, ``Equals``, ``Not``, ``And``, ``Or``, ``Imply``, ``Exists``,
+  ``Forall``): a schema's ``precondition`` holds together with its ``requires``/``requires_not``/
+  ``distinct``/``equal``, and an ``Axiom`` derives its predicate where its condition holds;
+* ``ConditionalEffect`` s: effects that apply, for every binding of their ``variables``, where their
+  ``condition`` holds, nested as written;
+* ``either`` types of a parameter (it binds an entity of any of them), a ``cost_function`` term
+  whose value (``DomainModel.values``) adds to a schema's ``cost``, and ``action_costs`` (the
+  domain's plans have a general cost, PDDL's ``total-cost``).
 """
 
 from __future__ import annotations
@@ -43,10 +54,12 @@ class TypeDef(msgspec.Struct, frozen=True):
 
 
 class Parameter(msgspec.Struct, frozen=True):
-    """A typed parameter of a schema or predicate, e.g. ``?b - Block``."""
+    """A typed parameter of a schema or predicate, e.g. ``?b - Block``; with ``either``, of any
+    of those types (``type`` is then their common root)."""
 
     name: ParamName
     type: Name
+    either: tuple[Name, ...] = ()
 
 
 class Predicate(msgspec.Struct, frozen=True):
@@ -61,6 +74,81 @@ class Predicate(msgspec.Struct, frozen=True):
     @property
     def arity(self) -> int:
         return len(self.parameters)
+
+
+class Atom(msgspec.Struct, frozen=True, tag="atom"):
+    """A predicate over parameters, variables or constants."""
+
+    predicate: Name
+    args: tuple[str, ...] = ()
+
+    @property
+    def fact(self) -> Fact:
+        return Fact(self.predicate, self.args)
+
+
+class Equals(msgspec.Struct, frozen=True, tag="eq"):
+    """Two terms bound to the same entity."""
+
+    left: Name
+    right: Name
+
+
+class Not(msgspec.Struct, frozen=True, tag="not"):
+    operand: Condition
+
+
+class And(msgspec.Struct, frozen=True, tag="and"):
+    operands: tuple[Condition, ...] = ()
+
+
+class Or(msgspec.Struct, frozen=True, tag="or"):
+    operands: tuple[Condition, ...] = ()
+
+
+class Imply(msgspec.Struct, frozen=True, tag="imply"):
+    antecedent: Condition
+    consequent: Condition
+
+
+class Exists(msgspec.Struct, frozen=True, tag="exists"):
+    variables: tuple[Parameter, ...]
+    body: Condition
+
+
+class Forall(msgspec.Struct, frozen=True, tag="forall"):
+    variables: tuple[Parameter, ...]
+    body: Condition
+
+
+Condition = Atom | Equals | Not | And | Or | Imply | Exists | Forall
+"""A first-order condition over the parameters (PDDL's goal descriptions)."""
+
+
+class ConditionalEffect(msgspec.Struct, frozen=True):
+    """For every binding of ``variables`` (a ``forall``) where ``condition`` holds (a ``when``):
+    ``causes``, ``deletes`` and the nested ``effects``."""
+
+    variables: tuple[Parameter, ...] = ()
+    condition: Condition | None = None
+    causes: tuple[Fact, ...] = ()
+    deletes: tuple[Fact, ...] = ()
+    effects: tuple[ConditionalEffect, ...] = ()
+
+
+class Axiom(msgspec.Struct, frozen=True):
+    """A derived predicate's rule: ``predicate(parameters)`` holds wherever ``condition`` does."""
+
+    predicate: Name
+    parameters: tuple[Parameter, ...] = ()
+    condition: Condition = And()
+
+
+class FunctionValue(msgspec.Struct, frozen=True):
+    """The value of a cost function for ground arguments, e.g. ``road-length(a, b) = 5``."""
+
+    function: Fact
+    value: float
 
 
 class Schema(msgspec.Struct, frozen=True):
@@ -82,6 +170,18 @@ class Schema(msgspec.Struct, frozen=True):
     """Pairs (parameter or constant) that must be bound to the same entity."""
     cost: Annotated[float, msgspec.Meta(ge=0)] = 1.0
     description: str = ""
+    precondition: Condition | None = None
+    """What must hold beyond the literals above (ADL)."""
+    effects: tuple[ConditionalEffect, ...] = ()
+    """Conditional and quantified effects (ADL)."""
+    cost_function: Fact | None = None
+    """A cost function term over the parameters whose value adds to ``cost``."""
+
+    @property
+    def is_strips(self) -> bool:
+        """Whether the schema is a conjunction of literals with unconditional effects and a fixed cost."""
+        return (self.precondition is None and not self.effects and self.cost_function is None
+                and not any(p.either for p in self.parameters))
 
 
 class Entity(msgspec.Struct, frozen=True):
@@ -100,6 +200,14 @@ class DomainModel(msgspec.Struct, frozen=True):
     schemas: tuple[Schema, ...] = ()
     entities: tuple[Entity, ...] = ()
     facts: tuple[Fact, ...] = ()
+    axioms: tuple[Axiom, ...] = ()
+    values: tuple[FunctionValue, ...] = ()
+    action_costs: bool = False
+
+    @property
+    def is_strips(self) -> bool:
+        """Whether every schema is STRIPS and nothing is derived or costed by functions."""
+        return not self.axioms and not self.action_costs and all(s.is_strips for s in self.schemas)
 
 
 class Goal(msgspec.Struct, frozen=True):

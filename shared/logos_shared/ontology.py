@@ -148,11 +148,10 @@ def build_ontology(graph: Graph) -> Ontology:
         is_list = rng == RDF.List
         datatype = URIRef(item if is_list and item is not None else (rng or XSD.string))
         allowed = frozenset(class_label[URIRef(c)] for c in graph.objects(prop, LOGOS.allowedOn) if URIRef(c) in class_label)
-        on_rel = graph.value(prop, LOGOS.onRelationship)
-        if on_rel is not None:
-            rel_name = iri_rel[URIRef(on_rel)]
+        on_rels = [iri_rel[URIRef(r)] for r in graph.objects(prop, LOGOS.onRelationship)]
+        for rel_name in on_rels:
             rel_properties[rel_name][str(name)] = PropertySpec(str(name), prop, datatype, is_list, frozenset(), rel_name)
-        else:
+        if not on_rels:
             node_properties[str(name)] = PropertySpec(str(name), prop, datatype, is_list, allowed)
     return Ontology(
         graph=graph,

@@ -339,14 +339,16 @@ class GraphStore:
 
     def domain_subgraph(self, scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
         """Everything the planner's domain model of a scope is made of: concepts, entities, schemas
-        with their parameters and templates, and the current states."""
+        with their parameters and templates, their formulas and conditional effects, axioms,
+        cost-function values, and the current states."""
         return self.subgraph(
             "MATCH (x:Node) WHERE coalesce(x.scope, '') = $scope AND (x:Concept OR x:Entity OR x:ProcessSchema "
-            "OR x:Parameter OR x:StateTemplate "
+            "OR x:Parameter OR x:StateTemplate OR x:Formula OR x:ConditionalEffect OR x:Axiom OR x:FunctionValue "
             "OR (x:State AND EXISTS { (:Entity)-[:HAS_STATE {current: true}]->(x) })) "
             "WITH collect(x) AS nodes "
             "UNWIND nodes AS a "
-            "OPTIONAL MATCH (a)-[r:IS_A|HAS_PARAMETER|REQUIRES|REQUIRES_NOT|CAUSES|DELETES|HAS_STATE]->(b) "
+            "OPTIONAL MATCH (a)-[r:IS_A|HAS_PARAMETER|REQUIRES|REQUIRES_NOT|CAUSES|DELETES|HAS_STATE|PRECONDITION"
+            "|OPERAND|IF|THEN|BINDS|WHEN|HAS_EFFECT|DERIVES]->(b) "
             "WHERE b IN nodes RETURN nodes, collect(r) AS rels",
             scope=scope,
         )

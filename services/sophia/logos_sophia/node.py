@@ -30,6 +30,7 @@ from logos_sophia.planning import (
     PlanFound,
     PlanningModelError,
     Unsolvable,
+    adl,
     build_plan,
     explain_order,
     explain_step,
@@ -161,7 +162,7 @@ class SophiaNode(Node):
         try:
             parsed_domain = pddl.parse_domain(req.domain)
             parsed_problem = pddl.parse_problem(req.problem)
-            model, goal = pddl.to_model(parsed_domain, parsed_problem)
+            model, goal = adl.hcg_model(parsed_domain, parsed_problem)
             scope = pddl_import.scope_of(model, parsed_problem.name)
             held = self.bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(scope=scope), timeout=60).facts
             change, _ = pddl_import.import_change(model, goal, scope, held)

@@ -1,4 +1,5 @@
-"""A PDDL domain and problem as HCG knowledge: concepts, entities, process schemas and current states.
+"""A PDDL domain and problem as HCG knowledge: concepts, entities, process schemas (with their ADL
+formulas and conditional effects), axioms, cost-function values and current states.
 
 Everything is written in its own scope (``pddl:<domain>/<problem>``), so an imported problem never
 mixes with the agent's world or with another problem. Uuids are derived from the scope and names:
@@ -35,13 +36,13 @@ def import_change(model: DomainModel, goal: Goal, scope: str,
     `held` are the facts the scope holds now (an earlier import): those the model does not state any
     more stop being current.
     """
-    for what, count, limit in (("objects", len(model.entities), MAX_OBJECTS), ("initial facts", len(model.facts),
-                                                                              MAX_FACTS)):
+    for what, count, limit in (("objects", len(model.entities), MAX_OBJECTS),
+                               ("initial facts", len(model.facts) + len(model.values), MAX_FACTS)):
         if count > limit:
             raise BadRequest(f"PDDL: the problem has {count} {what}; at most {limit} can be imported",
                              limit=f"max_{what.replace(' ', '_')}", max=limit)
     for schema in model.schemas:
-        if not schema.causes and not schema.deletes:
+        if not schema.causes and not schema.deletes and not schema.effects:
             raise PddlUnsupported(
                 f"action {schema.name}",
                 "it has no effect, and every process in the HCG CAUSES or DELETES at least one state")

@@ -87,10 +87,12 @@ def test_uuid_property_must_match(validator, find):
 def test_allow_list_from_the_ontology(validator):
     onto = validator.ontology
     assert {"Entity", "Concept", "State", "StateTemplate", "Process", "ProcessSchema", "PlanStep", "Plan",
-            "Parameter"} == set(onto.labels)
+            "Parameter", "Formula", "ConditionalEffect", "Axiom", "FunctionValue"} == set(onto.labels)
     assert {"IS_A", "HAS_STATE", "CAUSES", "REQUIRES", "DELETES", "PRECEDES", "PART_OF", "CONTAINS",
-            "LOCATED_AT", "HAS_PARAMETER", "INSTANCE_OF", "PERFORMED_BY", "HAS_STEP", "REQUIRES_NOT"} == set(onto.rel_types)
+            "LOCATED_AT", "HAS_PARAMETER", "INSTANCE_OF", "PERFORMED_BY", "HAS_STEP", "REQUIRES_NOT",
+            "PRECONDITION", "OPERAND", "IF", "THEN", "BINDS", "WHEN", "HAS_EFFECT", "DERIVES"} == set(onto.rel_types)
     assert onto.node_properties["position_x"].datatype.endswith("#double")
     assert onto.node_properties["args"].is_list
     assert set(onto.rel_properties["HAS_STATE"]) == {"current", "since"}
+    assert set(onto.rel_properties["OPERAND"]) == set(onto.rel_properties["HAS_EFFECT"]) == {"position"}
     assert onto.label_closure(["PlanStep"]) == ("Process", "PlanStep")

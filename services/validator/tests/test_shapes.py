@@ -176,7 +176,8 @@ def test_state_needs_a_predicate(validator, domain, find):
 def test_orphan_template(validator, domain, find):
     template = NodeRecord(uid(), ("StateTemplate",), {"predicate": "holding", "args": ["?g", "?b"]})
     report = check(validator, domain, GraphChange(upsert_nodes=(template,)))
-    assert find(report, focus=template.uuid, shape="StateTemplateShape", path="^REQUIRES|^REQUIRES_NOT|^CAUSES|^DELETES")
+    assert find(report, focus=template.uuid, shape="StateTemplateShape",
+                path="^REQUIRES|^REQUIRES_NOT|^CAUSES|^DELETES|^PRECONDITION|^OPERAND|^IF|^THEN|^WHEN|^DERIVES")
 
 
 def test_template_owned_by_entity(validator, domain, find):
@@ -237,7 +238,7 @@ def test_process_needs_no_positive_precondition_or_add_effect(validator, domain,
 def test_process_needs_an_effect(validator, domain, find):
     schema, change = schema_records(causes=False, requires_not=True, domain=domain)
     report = check(validator, domain, change)
-    assert find(report, focus=schema.uuid, shape="ProcessShape", path="CAUSES|DELETES")
+    assert find(report, focus=schema.uuid, shape="ProcessShape", path="CAUSES|DELETES|HAS_EFFECT")
 
 
 def test_process_requires_not_points_at_a_condition(validator, domain, find):
@@ -307,7 +308,7 @@ def test_parameter_belongs_to_one_schema(validator, domain, find):
     param = NodeRecord(uid(), ("Parameter",), {"name": "?g", "index": 0})
     change = GraphChange(upsert_nodes=(param,), upsert_rels=(RelRecord("IS_A", param.uuid, domain.uuid("Gripper")),))
     report = check(validator, domain, change)
-    assert find(report, focus=param.uuid, shape="ParameterShape", path="^HAS_PARAMETER")
+    assert find(report, focus=param.uuid, shape="ParameterShape", path="^HAS_PARAMETER|^BINDS")
 
 
 # ------------------------------------------------------------------------------------------------

@@ -6,7 +6,11 @@ The one place where a `Schema` becomes records and records become a `Schema`:
 - a ProcessSchema node (labels Process, ProcessSchema) with ``name``, ``action``, ``cost`` (default
   1), ``description`` and ``constraints`` (``"?a != ?b"`` or ``"?a = ?b"``);
 - HAS_PARAMETER to one Parameter node per parameter (``name``, ``index``), which IS_A its type;
-- REQUIRES / REQUIRES_NOT / CAUSES / DELETES to StateTemplate nodes (see `records.facts`).
+- REQUIRES / REQUIRES_NOT / CAUSES / DELETES to StateTemplate nodes (see `records.facts`);
+- for ADL: ``cost_function`` (``"road-length(?from, ?to)"``), PRECONDITION to its formula and
+  HAS_EFFECT to its conditional effects (see `records.formulas`, which also holds the layout of
+  axioms and cost-function values). The `WORLD` entity of a scope whose plans have a general cost
+  carries ``action_costs``.
 """
 
 from __future__ import annotations
@@ -16,20 +20,23 @@ import uuid as uuid_mod
 from collections import defaultdict
 from collections.abc import Callable, Iterable
 
-from logos_shared.domain import DomainModel, Entity, Parameter, Predicate, Schema, TypeDef
+from logos_shared.domain import Axiom, DomainModel, Entity, Parameter, Predicate, Schema, TypeDef
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, PropertyValue, RelRecord
+from logos_shared.records import formulas
+from logos_shared.records.formulas import HAS_PARAMETER, PARAMETER
 from logos_shared.records._props import InvalidRecord, Props, put
 from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy, concept_uuid
 from logos_shared.records.facts import WORLD, current_facts, fact_of, state_records, template_node
 
 PROCESS = "Process"
 SCHEMA = "ProcessSchema"
-PARAMETER = "Parameter"
-HAS_PARAMETER = "HAS_PARAMETER"
 
 #: Relationship type from a process to its templates, by the `Schema` field it fills.
 CONDITIONS = {"requires": "REQUIRES", "requires_not": "REQUIRES_NOT", "causes": "CAUSES", "deletes": "DELETES"}
+
+ACTION_COSTS = "action_costs"
+"""On the `WORLD` entity of a scope: its plans have a general cost (PDDL's ``total-cost``)."""
 
 WORLD_TYPE = "_World"
 """The type of the `WORLD` entity in an imported scope."""
@@ -47,6 +54,7 @@ class _Index:
         for rel in rels:
             self.out[(rel.type, rel.start)].append(rel.end)
         self.taxonomy = Taxonomy(nodes, rels)
+        self.adl = formulas.Reader(self.by_uuid, rels, self.taxonomy)
 
     def targets(self, rel: str, start: str) -> list[NodeRecord]:
         return [self.by_uuid[u] for u in self.out[(rel, start)] if u in self.by_uuid]
@@ -57,13 +65,6 @@ def schema_of(node: NodeRecord, index: _Index) -> Schema:
     """The `Schema` of a ProcessSchema node; raises `InvalidRecord` naming what cannot be read."""
     props = Props(node)
     name = props.text("action", "") or props.text("name")
-    params = []
-    for param in index.targets(HAS_PARAMETER, node.uuid):
-        p = Props(param)
-        kind = index.taxonomy.type_of(param.uuid)
-        if kind is None:
-            raise InvalidRecord(name, HAS_PARAMETER, f"parameter {p.text('name')} has no type (IS_A)")
-        params.append((p.integer("index", 0), Parameter(p.text("name"), kind)))
     distinct, equal = [], []
     for text in props.texts("constraints"):
         match = _CONSTRAINT.match(text)
@@ -72,13 +73,22 @@ def schema_of(node: NodeRecord, index: _Index) -> Schema:
         (distinct if match[2] == "!=" else equal).append((match[1], match[3]))
     conditions = {field: tuple(sorted(map(fact_of, index.targets(rel, node.uuid))))
                   for field, rel in CONDITIONS.items()}
+    precondition = index.targets(formulas.PRECONDITION, node.uuid)
+    cost_function = props.optional_text("cost_function")
+    try:
+        function = Fact.parse(cost_function) if cost_function else None
+    except ValueError as exc:
+        raise props.fail("cost_function", str(exc)) from exc
     return Schema(
         name=name,
-        parameters=tuple(p for _, p in sorted(params, key=lambda ip: ip[0])),
+        parameters=index.adl.parameters(HAS_PARAMETER, node.uuid, name),
         distinct=tuple(distinct),
         equal=tuple(equal),
         cost=props.number("cost", 1.0),
         description=props.text("description", ""),
+        precondition=index.adl.condition(precondition[0]) if precondition else None,
+        effects=tuple(index.adl.effect(e) for e in index.adl.targets(formulas.HAS_EFFECT, node.uuid)),
+        cost_function=function,
         **conditions,
     )
 
@@ -88,7 +98,8 @@ def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: s
     Parameters and StateTemplates, and the current States with their HAS_STATE links."""
     nodes, rels = list(nodes), list(rels)
     index = _Index(nodes, rels)
-    types, entities, schemas = [], [], []
+    types, entities, schemas, axioms, values = [], [], [], [], []
+    action_costs = False
     for node in nodes:
         if CONCEPT in node.labels:
             types.append(TypeDef(Props(node).text("name"), index.taxonomy.type_of(node.uuid)))
@@ -96,24 +107,34 @@ def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: s
             kind = index.taxonomy.type_of(node.uuid)
             if kind is not None:
                 entities.append(Entity(Props(node).text("name"), kind))
+            action_costs = action_costs or (Props(node).text("name") == WORLD
+                                            and node.properties.get(ACTION_COSTS) is True)
         elif SCHEMA in node.labels:
             schemas.append(schema_of(node, index))
+        elif formulas.AXIOM in node.labels:
+            axioms.append(index.adl.axiom(node))
+        elif formulas.FUNCTION_VALUE in node.labels:
+            values.append(formulas.value_of(node))
     owned = {r.end for r in rels if r.start in index.by_uuid and ENTITY in index.by_uuid[r.start].labels}
     facts = current_facts((n for n in nodes if n.uuid in owned), rels)
     return DomainModel(
         name=name,
         types=tuple(sorted(types, key=lambda t: t.name)),
-        predicates=_predicates(schemas, facts, {e.name: e.type for e in entities}),
+        predicates=_predicates(schemas, axioms, facts, {e.name: e.type for e in entities}),
         schemas=tuple(sorted(schemas, key=lambda s: s.name)),
         entities=tuple(sorted(entities, key=lambda e: e.name)),
         facts=facts,
+        axioms=tuple(a for _, a in sorted(axioms, key=lambda ia: ia[0])),
+        values=tuple(sorted(values, key=lambda v: v.function)),
+        action_costs=action_costs,
     )
 
 
-def _predicates(schemas: list[Schema], facts: Iterable[Fact], kinds: dict[str, str]) -> tuple[Predicate, ...]:
-    """Each predicate once, typed by its first use: the templates of the schemas (by name), then the
-    current facts (a static predicate no schema tests). An argument takes the type of the schema
-    parameter it names, else of the entity it names (a constant)."""
+def _predicates(schemas: list[Schema], axioms: list[tuple[int, Axiom]], facts: Iterable[Fact],
+                kinds: dict[str, str]) -> tuple[Predicate, ...]:
+    """Each predicate once, typed by its first use: the axioms' heads, the templates of the schemas
+    (by name), then the current facts (a static predicate no schema tests). An argument takes the
+    type of the schema parameter it names, else of the entity it names (a constant), else object."""
     predicates: dict[str, Predicate] = {}
 
     def note(fact: Fact, typed: dict[str, str]) -> None:
@@ -121,10 +142,20 @@ def _predicates(schemas: list[Schema], facts: Iterable[Fact], kinds: dict[str, s
             params = tuple(Parameter(f"?x{i}", typed.get(a) or kinds.get(a, "Object")) for i, a in enumerate(fact.args))
             predicates[fact.predicate] = Predicate(fact.predicate, params)
 
+    for _, axiom in sorted(axioms, key=lambda ia: ia[0]):
+        note(Fact(axiom.predicate, tuple(p.name for p in axiom.parameters)), {p.name: p.type for p in axiom.parameters})
     for schema in sorted(schemas, key=lambda s: s.name):
         typed = {p.name: p.type for p in schema.parameters}
         for template in schema.requires + schema.requires_not + schema.causes + schema.deletes:
             note(template, typed)
+        for template in formulas.atoms(schema.precondition):
+            note(template, typed)
+        for effect in schema.effects:
+            for template in formulas.effect_facts(effect):
+                note(template, typed)
+    for _, axiom in axioms:
+        for template in formulas.atoms(axiom.condition):
+            note(template, {})
     for fact in sorted(facts):
         note(fact, {})
     return tuple(sorted(predicates.values(), key=lambda p: p.name))
@@ -152,7 +183,8 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
     constraints = [f"{a} != {b}" for a, b in schema.distinct] + [f"{a} = {b}" for a, b in schema.equal]
     props: dict[str, PropertyValue] = {"name": schema.name, "action": schema.name, "cost": float(schema.cost),
                                        **scoped}
-    put(props, constraints=constraints or None, description=schema.description or None)
+    put(props, constraints=constraints or None, description=schema.description or None,
+        cost_function=str(schema.cost_function) if schema.cost_function is not None else None)
     sid = uid(f"schema:{schema.name}")
     nodes = [NodeRecord(sid, (PROCESS, SCHEMA), props)]
     rels: list[RelRecord] = []
@@ -160,13 +192,19 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
         pid = uid(f"param:{schema.name}:{param.name}")
         nodes.append(NodeRecord(pid, (PARAMETER,), {"name": param.name, "index": i, **scoped}))
         rels.append(RelRecord(HAS_PARAMETER, sid, pid))
-        rels.append(RelRecord(IS_A, pid, concept_uuid(concept_uuids, param.type, f"{schema.name} {param.name}")))
+        for kind in param.either or (param.type,):
+            rels.append(RelRecord(IS_A, pid, concept_uuid(concept_uuids, kind, f"{schema.name} {param.name}")))
     for field, rel in CONDITIONS.items():
         for template in getattr(schema, field):
             tid = uid(f"template:{schema.name}:{template}")
             nodes.append(template_node(tid, template, scope))
             rels.append(RelRecord(rel, sid, tid))
-    return nodes, rels
+    adl = formulas.Writer(uid, concept_uuids, f"schema:{schema.name}", schema.name, scope)
+    if schema.precondition is not None:
+        adl.rels.append(RelRecord(formulas.PRECONDITION, sid, adl.condition(schema.precondition, "pre")))
+    for i, effect in enumerate(schema.effects):
+        adl.effect(sid, effect, f"effect/{i}", i)
+    return nodes + adl.nodes, rels + adl.rels
 
 
 def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tuple[GraphChange, dict[str, str]]:
@@ -187,13 +225,19 @@ def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tup
     uuids: dict[str, str] = {}
     for entity in list(model.entities) + [Entity(WORLD, WORLD_TYPE)]:
         uuids[entity.name] = uid(f"entity:{entity.name}")
-        nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, **scoped}))
+        world = {ACTION_COSTS: True} if entity.name == WORLD and model.action_costs else {}
+        nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, **world, **scoped}))
         rels.append(RelRecord(IS_A, uuids[entity.name], concept_uuid(concepts, entity.type, entity.name)))
     for schema in model.schemas:
         schema_nodes, schema_rels = schema_records(schema, uid, concepts, scope)
         uuids[schema.name] = schema_nodes[0].uuid
         nodes += schema_nodes
         rels += schema_rels
+    for i, axiom in enumerate(model.axioms):
+        axiom_nodes, axiom_rels = formulas.axiom_records(axiom, i, uid, concepts, scope)
+        nodes += axiom_nodes
+        rels += axiom_rels
+    nodes += [formulas.value_node(v, uid, scope) for v in model.values]
     state_nodes, state_rels = state_records(sorted(set(model.facts)), uuids, current=True, scope=scope)
     unique = {n.uuid: n for n in nodes + state_nodes}
     unique_rels = {r.key: r for r in rels + state_rels}

@@ -19,6 +19,10 @@ guarded by a static predicate ``either_a_b`` that holds for the objects of those
 
 A STRIPS action (a conjunction of literals, unconditional effects, a fixed cost) compiles to
 exactly one ``Schema`` as before; only the light model types of ``_lite`` can carry the rest.
+
+The compilation does not depend on the order of declarations that PDDL leaves free: objects,
+actions, derived predicates (by name), initial facts and the literals of a conjunction come out
+sorted, so the same domain read from a file or back from the HCG compiles to the same model.
 """
 
 from __future__ import annotations
@@ -120,7 +124,7 @@ class _Compiler:
             if typ not in types:
                 raise PddlError(f"object {name!r} has undeclared type {typ!r}")
             entities[name] = typ
-        self.entities = entities
+        self.entities = dict(sorted(entities.items()))
         self.either: dict[str, tuple[str, ...]] = {}
         self.predicates: dict[str, tuple[str, ...]] = {}
         for name, params in domain.predicates.items():
@@ -257,19 +261,27 @@ class _Compiler:
                 (pos if lit[3] else neg)[f] = None
         if set(pos) & set(neg):
             return None
-        return tuple(pos), tuple(neg), tuple(equal), tuple(distinct)
+        return tuple(sorted(pos)), tuple(sorted(neg)), tuple(sorted(equal)), tuple(sorted(distinct))
 
     # ---- effects ----
+    @staticmethod
+    def open_block(variables: tuple, cond: tuple | None, out: dict) -> _Block:
+        """The block of effects under ``variables`` and ``cond``, made where its ``forall`` or
+        ``when`` begins (so blocks keep the order of the effect tree, whatever order its atoms
+        and nested blocks are written in)."""
+        key = (variables, id(cond))
+        block = out.get(key)
+        if block is None:
+            block = out[key] = _Block(variables, cond)
+        return block
+
     def blocks(self, e: tuple, variables: tuple, cond: tuple | None, out: dict, costs: list) -> None:
         k = e[0]
         if k == "and":
             for x in e[1]:
                 self.blocks(x, variables, cond, out, costs)
         elif k in ("atom", "not"):
-            key = (variables, id(cond))
-            block = out.get(key)
-            if block is None:
-                block = out[key] = _Block(variables, cond)
+            block = self.open_block(variables, cond, out)
             atom = e if k == "atom" else e[1]
             if atom[1] in self.derived:
                 raise PddlError(f"derived predicate {atom[1]!r} cannot be changed by an effect")
@@ -279,9 +291,11 @@ class _Compiler:
             body = _subst(e[2], mapping)
             if guards:
                 cond = ("and", [*guards] + ([cond] if cond is not None else []))
+            self.open_block(variables + tuple(params), cond, out)
             self.blocks(body, variables + tuple(params), cond, out, costs)
         elif k == "when":
             both = e[1] if cond is None else ("and", [cond, e[1]])
+            self.open_block(variables, both, out)
             self.blocks(e[2], variables, both, out, costs)
         elif k == "cost":
             costs.append(e)
@@ -291,7 +305,7 @@ class _Compiler:
         t = self.t
         schemas = []
         names = set()
-        for act in self.domain.actions:
+        for act in sorted(self.domain.actions, key=lambda a: a.name):
             if act.name in names:
                 raise PddlError(f"action {act.name!r} is declared twice")
             names.add(act.name)
@@ -304,6 +318,7 @@ class _Compiler:
                 self.note("universal precondition", (act.line, act.col))
             raw_blocks: dict = {}
             costs: list = []
+            self.open_block((), None, raw_blocks)
             self.blocks(act.effect, (), None, raw_blocks, costs)
             terms = []
             for _, term, _place in costs:
@@ -311,9 +326,10 @@ class _Compiler:
                     _check_function(self.domain, term, act.name)
                 terms.append(term)
             plain = [b for b in raw_blocks.values() if not b.variables and b.condition is None]
-            adds = [self.Fact(a[1], a[2]) for b in plain for a in b.adds]
-            dels = [self.Fact(a[1], a[2]) for b in plain for a in b.dels]
-            quantified = [b for b in raw_blocks.values() if b.variables or b.condition is not None]
+            adds = sorted(self.Fact(a[1], a[2]) for b in plain for a in b.adds)
+            dels = sorted(self.Fact(a[1], a[2]) for b in plain for a in b.dels)
+            quantified = [b for b in raw_blocks.values() if (b.variables or b.condition is not None)
+                          and (b.adds or b.dels)]
             fixed = all(not isinstance(x, tuple) for x in terms)
             cost = float(sum(terms)) if fixed and general_cost else (1.0 if not general_cost else 0.0)
             if len(conjs) > 1:
@@ -364,8 +380,8 @@ class _Compiler:
                     distinct=tuple(dict.fromkeys(distinct + cdistinct)),
                     equal=tuple(dict.fromkeys(equal + cequal)),
                     cond_requires=cpos, cond_requires_not=cneg,
-                    causes=tuple(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.adds)),
-                    deletes=tuple(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.dels)),
+                    causes=tuple(sorted(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.adds))),
+                    deletes=tuple(sorted(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.dels))),
                     owner_arity=len(rule_params),
                 ))
         return tuple(rules)
@@ -374,7 +390,7 @@ class _Compiler:
     def compile(self):
         t, Fact = self.t, self.Fact
         general_cost = has_action_costs(self.domain)
-        for d in self.domain.derived:
+        for d in sorted(self.domain.derived, key=lambda d: d.predicate):
             self.note("derived predicate", (d.line, d.col))
             head, guards, _ = self.typed(d.parameters, rename=False)
             if len(head) != len(self.predicates[d.predicate]):
@@ -424,7 +440,7 @@ class _Compiler:
             predicates=tuple(predicates),
             schemas=tuple(schemas),
             entities=tuple(t.Entity(n, ty) for n, ty in self.entities.items()),
-            facts=tuple(facts),
+            facts=tuple(sorted(dict.fromkeys(facts))),
         )
         if self.lite:
             model = t.DomainModel(**common, axioms=tuple(self.axioms), derived=frozenset(self.derived),

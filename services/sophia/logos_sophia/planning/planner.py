@@ -8,6 +8,7 @@ from collections.abc import Iterable
 from logos_shared.domain import DomainModel, Goal
 from logos_shared.facts import Fact
 
+from logos_sophia.planning.errors import PddlError, PlanningModelError
 from logos_sophia.planning.grounding import GroundingFailure, GroundingInterrupted, Task, ground
 from logos_sophia.planning.plan import (
     LimitReached,
@@ -61,6 +62,10 @@ def solve(
     ``memory_limit_mb`` bounds the process's resident memory during the search (checked every
     few hundred expansions): past it the result is ``LimitReached("memory")``.
 
+    A model beyond STRIPS (``DomainModel.is_strips`` false: ADL formulas, conditional effects,
+    axioms, general costs) is compiled as ``solve_pddl`` compiles PDDL, and its plan's steps carry
+    what ``solve_pddl`` says they carry.
+
     Returns ``PlanFound``, ``Unsolvable`` (with a reason) or ``LimitReached``; raises
     ``PlanningModelError`` on a malformed model or goal.
     """
@@ -71,6 +76,16 @@ def solve(
     if not isinstance(goal, Goal):
         goal = Goal(facts=tuple(goal))
     deadline = None if time_limit is None else t0 + time_limit
+    if not model.is_strips:
+        from logos_sophia.planning.adl import pddl_of
+        from logos_sophia.planning.normalize import compile_model
+
+        try:
+            compiled, compiled_goal = compile_model(*pddl_of(model, goal), lite=True)
+        except PddlError as exc:
+            raise PlanningModelError(str(exc)) from exc
+        return _solve_compiled(compiled, compiled_goal, t0, deadline, node_limit, quality, memory_limit,
+                               exclude_actions, exclude_schemas)
     try:
         task = ground(model, goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas,
                       deadline=deadline)
@@ -130,8 +145,16 @@ def solve_pddl(
     t0 = time.perf_counter()
     deadline = None if time_limit is None else t0 + time_limit
     model, lite_goal = load(domain_path, problem_path, lite=True)
+    return _solve_compiled(model, lite_goal, t0, deadline, node_limit, quality, memory_limit)
+
+
+def _solve_compiled(model, lite_goal, t0: float, deadline: float | None, node_limit: int | None, quality: str,
+                    memory_limit: int | None, exclude_actions: Iterable[object] = (),
+                    exclude_schemas: Iterable[str] = ()) -> PlanResult:
+    """Ground, search and explain a model compiled from PDDL (see ``solve_pddl``)."""
     try:
-        task = ground(model, lite_goal, deadline=deadline)
+        task = ground(model, lite_goal, exclude_actions=exclude_actions, exclude_schemas=exclude_schemas,
+                      deadline=deadline)
     except GroundingInterrupted:
         t1 = time.perf_counter()
         return LimitReached("time", SearchStats(grounding_s=t1 - t0, total_s=t1 - t0))
