@@ -117,23 +117,18 @@ def ruled_out_by(model: DomainModel, step: PlanStep, failure: AnyFailure | None)
 
 def instead_of(plan: StoredPlan, index: int, earlier: Iterable[StoredPlan]) -> tuple[RuledOut, ...]:
     """The steps of ``earlier`` plans for the same goal that failed in rehearsal with the same effects
-    as step ``index`` of ``plan`` (the alternatives the rehearsal ruled out in its favour), oldest first.
-
-    A rehearsal failure leaves its plan failed with no step done: the rehearsal ran before anything did.
-    """
+    as step ``index`` of ``plan`` (the alternatives the rehearsal ruled out in its favour), oldest first."""
     target = plan.steps[index].step
-    out: list[RuledOut] = []
+    out: list[tuple[str, RuledOut]] = []
     for other in earlier:
-        if (other.header.plan_id == plan.header.plan_id or other.header.goal_id != plan.header.goal_id
-                or not plan.header.goal_id or other.header.status != "failed"
-                or any(s.status in ("done", "running") for s in other.steps)):
+        if other.header.plan_id == plan.header.plan_id or other.header.goal_id != plan.header.goal_id:
             continue
         for s in other.steps:
-            if (s.status == "failed" and s.failure is not None and s.step.signature != target.signature
-                    and set(s.step.causes) == set(target.causes)):
-                out.append(RuledOut(other.header.plan_id, s.step.index, s.step.signature, s.failure))
-    return tuple(sorted(out, key=lambda r: next(
-        (o.header.created_at for o in earlier if o.header.plan_id == r.plan_id), "")))
+            if (s.failure is not None and s.description.startswith(records.IMAGINED_FAILURE)
+                    and s.step.signature != target.signature and set(s.step.causes) == set(target.causes)):
+                out.append((other.header.created_at,
+                            RuledOut(other.header.plan_id, s.step.index, s.step.signature, s.failure)))
+    return tuple(r for _, r in sorted(out, key=lambda pair: pair[0])) if plan.header.goal_id else ()
 
 
 class GoalRunner:
@@ -230,13 +225,16 @@ class GoalRunner:
         return header
 
     @staticmethod
-    def _status(header: PlanHeader, status: str, *steps: StoredStep, description: str = "") -> GraphChange:
-        """The change that sets a plan's status (and some of its steps')."""
-        header = msgspec.structs.replace(header, status=status, description=description or header.description)
+    def _status(header: PlanHeader, status: str, *steps: StoredStep, description: str = "",
+                **observed: tuple[Fact, ...]) -> GraphChange:
+        """The change that sets a plan's status (and some of its steps'); ``observed``: the header's
+        ``contradicted`` / ``unexpected`` facts."""
+        header = msgspec.structs.replace(header, status=status, description=description or header.description,
+                                         **observed)
         return records.status_change(header, steps)
 
     def _record_failure(self, plan_id, header, plan, idx, failure, why) -> None:
-        failed = StoredStep(plan.steps[idx], "failed", f"imagined failure: {why}", failure)
+        failed = StoredStep(plan.steps[idx], "failed", f"{records.IMAGINED_FAILURE} {why}", failure)
         self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
     def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
@@ -291,7 +289,8 @@ class GoalRunner:
         text = (f"observed state differs from what the plan caused {where}: "
                 f"missing {', '.join(map(str, missing)) or 'nothing'}; unexpected {', '.join(map(str, extra)) or 'nothing'}")
         record.attempts[-1].outcome = f"mismatch {where}"
-        self.graph.commit(self._status(header, "failed", description=text), f"{plan_id} interrupted")
+        self.graph.commit(self._status(header, "failed", description=text, contradicted=tuple(missing),
+                                       unexpected=tuple(extra)), f"{plan_id} interrupted")
         if frozenset(model.facts) != observed:
             self.graph.commit(records.state_move(model.facts, observed, uuids), "observed state")
         about = _about(plan.steps[index]) if index < len(plan.steps) else {}

@@ -8,7 +8,7 @@ import functools
 import msgspec
 
 from logos_shared.ontology import default_domain_path, load_domain
-from logos_shared.scene_variants import variant, with_variant
+from logos_shared.scenarios import all_scenarios
 from logos_shared.world import HOME, ObstacleSpec, Pose, SceneSpec, Step
 from logos_talos.scene_from_graph import graph_scene
 
@@ -55,13 +55,15 @@ def with_block(scene: SceneSpec, name: str, **changes) -> SceneSpec:
 
 
 @functools.lru_cache(maxsize=8)
-def variant_scene(name: str, domain: str = "pick_and_place") -> SceneSpec:
-    """A physical variant of a domain's default scene (``scene_variants.toml``: heavy, too-heavy, slippery),
-    built from the changed entities as talos builds the HCG's."""
-    change = load_domain(default_domain_path(domain))
-    changed = {n.uuid: n for n in with_variant(change.upsert_nodes, variant(name, domain))}
+def variant_scene(scenario: str) -> SceneSpec:
+    """The default scene of a scenario's domain with the scenario's physical properties (heavy, too-heavy,
+    slippery: its ``properties`` in ``scenarios.toml``), built from the changed entities as talos builds
+    the HCG's."""
+    spec = all_scenarios()[scenario]
+    change = load_domain(default_domain_path(spec.domain))
+    changed = {n.uuid: n for n in spec.changed_nodes(change.upsert_nodes)}
     nodes = [changed.get(n.uuid, n) for n in change.upsert_nodes]
-    return msgspec.structs.replace(graph_scene(nodes, change.upsert_rels).scene, domain=domain)
+    return msgspec.structs.replace(graph_scene(nodes, change.upsert_rels).scene, domain=spec.domain)
 
 
 def wall_scene(height: float = 0.25) -> SceneSpec:

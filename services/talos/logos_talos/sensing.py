@@ -120,6 +120,10 @@ class Layout:
                 entity=self.entity[spec.name], centre=centre, rot=rot.reshape(3, 3), approach=approach,
             )
         self.obstacles = {o.name: self.entity[o.name] for o in scene.obstacles}
+        #: the domain bodies by name, and the qpos address of each joint their kinds report.
+        self.bodies = {b.name: b for b in scene.bodies}
+        kinds = self.skills.bodies
+        self.body_joints = {j: int(model.joint(j).qposadr[0]) for b in scene.bodies for j in kinds[b.kind].joints(b)}
         self.types = scene.entity_types()
 
     # ------------------------------------------------------------------ direct state reads (exact)
@@ -264,22 +268,28 @@ def derive_facts(layout: Layout, data: mujoco.MjData, contacts: Contacts) -> tup
     return tuple(sorted(facts))
 
 
-def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
-    """The observed state of ``data``; recomputes derived quantities (``mj_forward``), not the state."""
-    mujoco.mj_forward(layout.model, data)
-    contacts = Contacts(layout, data)
+def body_poses(layout: Layout, data: mujoco.MjData) -> dict[str, BodyPose]:
+    """The pose of the gripper and of every block, bin and obstacle, as ``data`` last computed them."""
     poses: dict[str, BodyPose] = {}
-    for name in (layout.scene.gripper.name, *layout.blocks, *layout.bins, *layout.obstacles):
+    for name in (layout.scene.gripper.name, *layout.blocks, *layout.bins, *layout.obstacles, *layout.bodies):
         body = layout.model.body(name).id
         poses[name] = BodyPose(
             position=tuple(float(v) for v in data.xpos[body]),
             quaternion=tuple(float(v) for v in data.xquat[body]),
         )
+    return poses
+
+
+def observe(layout: Layout, data: mujoco.MjData) -> ObservedState:
+    """The observed state of ``data``; recomputes derived quantities (``mj_forward``), not the state."""
+    mujoco.mj_forward(layout.model, data)
+    contacts = Contacts(layout, data)
     return ObservedState(
         time=float(data.time),
         facts=derive_facts(layout, data, contacts),
-        poses=poses,
+        poses=body_poses(layout, data),
         gripper_opening=layout.opening(data),
         contacts=contacts.entity_pairs(layout),
         tool_position=tuple(float(v) for v in layout.tool(data)),
+        joints={name: float(data.qpos[a]) for name, a in layout.body_joints.items()},
     )
