@@ -319,9 +319,8 @@ class Unreachable(Failure, tag="unreachable"):
 
     @property
     def excess(self) -> float:
-        """How far past the bound the position lies, metres."""
-        axis = "xyz".index(self.joint[-1]) if self.joint else 0
-        return abs(self.position[axis] - self.limit) if self.joint else 0.0
+        """How far the position lies outside the limits, metres (on the axis furthest out)."""
+        return max(max(lo - p, p - hi, 0.0) for p, (lo, hi) in zip(self.position, self.limits))
 
     def explain(self) -> str:
         if not self.joint:
