@@ -286,8 +286,8 @@ class Failure(msgspec.Struct, frozen=True, tag_field="kind"):
         return f"{type(self).__name__}({fields})"
 
     def explain(self) -> str:
-        """What happened, with its numbers, as the rest of a sentence about the step ("... failed: ...")."""
-        return f"failed: {self.describe()}"
+        """What happened, with its numbers, as a clause for people (``describe`` is the exact record)."""
+        return self.describe()
 
 
 class Collision(Failure, tag="collision"):
@@ -325,8 +325,8 @@ class Unreachable(Failure, tag="unreachable"):
     def explain(self) -> str:
         if not self.joint:
             return super().explain()
-        return (f"could not reach {self.target}: {self.excess * 1000:.0f} mm past the {self.bound} of joint "
-                f"{self.joint} ({self.limit:.3f} m)")
+        return (f"{self.target} is {self.excess * 1000:.0f} mm past the {self.bound} of joint {self.joint} "
+                f"({self.limit:.3f} m)")
 
 
 class Slipped(Failure, tag="slipped"):
@@ -343,7 +343,7 @@ class Slipped(Failure, tag="slipped"):
     tool_speed: float
 
     def explain(self) -> str:
-        return (f"slipped: {self.body} moved {self.distance * 1000:.1f} mm in the fingers (tolerance "
+        return (f"{self.body} slipped {self.distance * 1000:.1f} mm in the fingers (tolerance "
                 f"{self.tolerance * 1000:.0f} mm), {self.into_step_s:.2f} s into the step at a tool speed of "
                 f"{self.tool_speed:.2f} m/s")
 
@@ -365,7 +365,7 @@ class Overloaded(Failure, tag="overloaded"):
         return self.force - self.limit
 
     def explain(self) -> str:
-        return (f"overloaded {self.actuator}: {self.force:.2f} N against the {self.rating} rating's "
+        return (f"actuator {self.actuator} pushed {self.force:.2f} N against the {self.rating} rating's "
                 f"{self.limit:.2f} N ({self.excess:.2f} N over)")
 
 

@@ -113,7 +113,8 @@ class RuledOut(msgspec.Struct, frozen=True):
     failure: AnyFailure
 
     def __str__(self) -> str:
-        return f"{self.signature} {self.failure.explain()} in rehearsal (plan {self.plan_id[:8]}, step {self.step})"
+        return (f"{self.signature}, which failed in rehearsal (plan {self.plan_id[:8]}, step {self.step}): "
+                f"{self.failure.explain()}")
 
 
 class ExplainInstead(Message, tag="explain_instead"):
