@@ -150,6 +150,15 @@ def test_malformed_payloads_get_a_bad_request_naming_the_field(world):
     with pytest.raises(BadRequest) as info:
         world.call(talos.LOAD_SCENE, talos.LoadScene(scene=scene), timeout=CALL)
     assert info.value.detail["path"] == "$.scene.blocks[0].mass"
+    glassy = BlockSpec(name="glassy", pose=Pose((0.0, 0.0, 0.42)), friction=(0.0, 0.01, 0.0001))
+    with pytest.raises(BadRequest) as info:
+        world.call(talos.LOAD_SCENE, talos.LoadScene(scene=msgspec.structs.replace(scene, blocks=(glassy,))),
+                   timeout=CALL)
+    assert info.value.detail["path"] == "$.scene.blocks[0].friction[0]"
+    unrated = msgspec.structs.replace(scene, blocks=(), gripper=msgspec.structs.replace(scene.gripper, payload=0.0))
+    with pytest.raises(BadRequest) as info:
+        world.call(talos.LOAD_SCENE, talos.LoadScene(scene=unrated), timeout=CALL)
+    assert info.value.detail["path"] == "$.scene.gripper.payload"
     with pytest.raises(BadRequest, match="either a scene or from_hcg"):
         world.call(talos.LOAD_SCENE, talos.LoadScene(), timeout=CALL)
     with pytest.raises(BadRequest, match="exactly one of displacement or force"):
