@@ -25,6 +25,7 @@ import sys
 import tempfile
 import threading
 import time
+import uuid as uuid_mod
 from pathlib import Path
 
 import msgspec
@@ -164,6 +165,7 @@ class Campaign:
             ("scene NaN", lambda b: raw_call(b, talos.LOAD_SCENE, {"scene": {"physics": {"timestep": math.nan}}})),
             ("scene control_every 2^31-1", lambda b: raw_call(b, talos.LOAD_SCENE, {"scene": {"physics": {"control_every": 2147483647}}})),
             ("PDDL 10^5 objects", lambda b: b.call(sophia.PLAN_PDDL, sophia.PlanPddl(domain=domain, problem=huge_pddl), timeout=300)),
+            ("commit of 20 000 nodes (the most a change holds)", self.big_commit_beside_a_small_one),
         ]
         with self.bus(role="operator") as bus:
             for name, attack in cases:
@@ -193,6 +195,52 @@ class Campaign:
             anonymous = "refused"
         self.results["inputs"].append({"input": "bus client without credentials", "outcome": anonymous,
                                        "graph_unchanged": True, "all_running": True})
+
+    def big_commit_beside_a_small_one(self, bus):
+        """Commit the largest change a commit may hold and, while the validator checks it, a one-node
+        change (recorded as its own input): the small one must not wait for the large one."""
+        from logos_shared.errors import LogosError
+        from logos_shared.graph import GraphChange, NodeRecord
+        from logos_shared.messages import hcg_store as hcg
+        from logos_shared.messages import validator
+        from logos_shared.messages.base import health_endpoint
+
+        def concepts(n: int, tag: str) -> GraphChange:
+            return GraphChange(upsert_nodes=tuple(NodeRecord(str(uuid_mod.uuid4()), ("Concept",), {"name": f"{tag}{i}"})
+                                                  for i in range(n)))
+
+        outcome: list = []
+
+        def commit_big() -> None:
+            try:
+                outcome.append(bus.call(hcg.COMMIT, hcg.Commit(change=concepts(20_000, "Chaos")), timeout=120))
+            except LogosError as exc:
+                outcome.append(exc)
+
+        health = health_endpoint(validator.SERVICE)
+        workers = len(bus.call(health, health.request()).detail["workers"].split(","))
+        writer = threading.Thread(target=commit_big)
+        writer.start()
+        deadline = time.monotonic() + 120
+        while (int(bus.call(health, health.request()).detail["idle"]) == workers and not outcome
+               and time.monotonic() < deadline):
+            time.sleep(0.1)
+        started = time.monotonic()
+        beside = concepts(1, "Beside")
+        try:
+            small = f"reply {type(bus.call(hcg.COMMIT, hcg.Commit(change=beside), timeout=10)).__name__}"
+        except LogosError as exc:
+            small = f"{type(exc).__name__}: {str(exc)[:160]}"
+        self.results["inputs"].append({"input": "one-node commit while the 20 000-node change is validated",
+                                       "outcome": small, "seconds": round(time.monotonic() - started, 2),
+                                       "big_change_still_validating": not outcome, "graph_unchanged": True,
+                                       "all_running": True, "expected": "reply Committed"})
+        writer.join()
+        if small == "reply Committed":  # leave the graph as it was
+            bus.call(hcg.COMMIT, hcg.Commit(change=GraphChange(delete_nodes=(beside.upsert_nodes[0].uuid,))), timeout=60)
+        if isinstance(outcome[0], Exception):
+            raise outcome[0]
+        return outcome[0]
 
     # faults --------------------------------------------------------------------------------------
     def fault(self, component: str) -> dict:
@@ -323,7 +371,8 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             campaign.supervisor.down()
     inputs_ok = sum(1 for e in results["inputs"] if e["graph_unchanged"] and e["all_running"]
-                    and not e["outcome"].startswith(("reply", "UNTYPED", "OPENED")))
+                    and (e["outcome"] == e["expected"] if "expected" in e
+                         else not e["outcome"].startswith(("reply", "UNTYPED", "OPENED"))))
     results["summary"] = {
         "faults_survived": sum(1 for f in results["faults"] if f["survived"]),
         "faults_tried": len(results["faults"]),

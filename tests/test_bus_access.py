@@ -173,3 +173,33 @@ def test_a_dead_router_is_named_not_the_service(network):
         wait_until(lambda: not list(bus.session.info.routers_zid()), 30, "the session noticing the router gone")
         with pytest.raises(NoRouter, match="router"):
             bus.call(sophia.GET_GOAL, sophia.GetGoal(goal_id="nobody-serves-this"))
+
+
+@pytest.mark.parametrize("victim", ["sophia", "router"])
+def test_a_caller_following_a_goal_names_what_died(network, victim):
+    """kill -9 of sophia or of the router while `logos goal` follows a goal: the follower raises at its
+    next check, naming sophia or the router, instead of waiting out its timeout and blaming sophia."""
+    import signal
+
+    from logos_apollo.client import GoalFollower
+    from logos_shared.domain import Goal
+    from logos_shared.errors import NoRouter, NoSuchService
+    from logos_shared.facts import Fact
+
+    stand_in = ServiceProcess([str(TESTS / "support" / "stalled_sophia.py")],
+                              network.home_path / "logs" / "stalled-sophia.log")
+    try:
+        _wait_present(network, "sophia", stand_in)
+        with Bus(network.bus) as bus, GoalFollower(bus) as follower:
+            follower.achieve(Goal(facts=(Fact("in", ("red_block", "target_bin")),)))
+            pid = stand_in.proc.pid if victim == "sophia" else private_router[network.bus.router_endpoint].pid
+            os.kill(pid, signal.SIGKILL)
+            with pytest.raises(NoRouter if victim == "router" else NoSuchService) as info:
+                for _ in follower.events(600):
+                    pass
+    finally:
+        stand_in.stop()
+    if victim == "router":
+        assert "router" in str(info.value) and "sophia" not in str(info.value)
+    else:
+        assert info.value.detail == {"service": "sophia"} and not isinstance(info.value, NoRouter)

@@ -52,6 +52,15 @@ class MilvusConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     collection: str = "hcg_nodes"
 
 
+class ValidatorConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The bounds of one validation: past either, its worker process is killed and the request refused."""
+
+    time_limit_s: float = 20.0
+    memory_limit_mb: int = 1024
+    workers: int = 2
+    """Worker processes: requests beyond this many wait for one to be free."""
+
+
 class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Everything a LOGOS process needs to find its peers and stores."""
 
@@ -59,6 +68,7 @@ class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     bus: BusConfig = BusConfig()
     neo4j: Neo4jConfig = Neo4jConfig()
     milvus: MilvusConfig = MilvusConfig()
+    validator: ValidatorConfig = ValidatorConfig()
 
     @property
     def home_path(self) -> Path:
@@ -105,6 +115,9 @@ _ENV: dict[str, tuple[str, str, type]] = {
     "LOGOS_NEO4J_HEAP": ("neo4j", "heap", str),
     "LOGOS_NEO4J_AUTH": ("neo4j", "auth", bool),
     "LOGOS_MILVUS_URI": ("milvus", "uri", str),
+    "LOGOS_VALIDATOR_TIME_LIMIT": ("validator", "time_limit_s", float),
+    "LOGOS_VALIDATOR_MEMORY_LIMIT": ("validator", "memory_limit_mb", int),
+    "LOGOS_VALIDATOR_WORKERS": ("validator", "workers", int),
 }
 
 

@@ -50,3 +50,15 @@ def sockets_of(pid: int) -> dict[str, list[tuple[str, int]]]:
             address, _, port_hex = fields[1].partition(":")
             out[key].append((address, int(port_hex, 16)))
     return out
+
+
+def unix_listeners_of(pid: int) -> list[Path]:
+    """The filesystem paths of the unix sockets process `pid` listens on."""
+    mine = socket_inodes(pid)
+    found = []
+    for line in Path("/proc/net/unix").read_text().splitlines()[1:]:
+        fields = line.split()
+        # Num RefCount Protocol Flags Type St Inode Path; flag 00010000 is __SO_ACCEPTCON (listening)
+        if len(fields) >= 8 and fields[6] in mine and int(fields[3], 16) & 0x10000:
+            found.append(Path(fields[7]))
+    return found

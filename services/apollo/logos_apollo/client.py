@@ -65,6 +65,7 @@ class GoalFollower:
                 # every WATCH_S: the router first (without it every service looks gone), then sophia
                 self.bus.check_router()
                 if not self.bus.alive("sophia", timeout=WATCH_S):
+                    self.bus.check_router()  # the router may have gone while presence was asked
                     raise NoSuchService("sophia stopped while achieving the goal", service="sophia") from None
                 if time.monotonic() >= deadline:
                     raise Timeout(f"no progress on goal {self.goal_id} for {timeout_s:g} s") from None

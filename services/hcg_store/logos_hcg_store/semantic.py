@@ -14,9 +14,13 @@ from __future__ import annotations
 
 import logging
 import re
+import shutil
+import tempfile
 import threading
 from collections.abc import Iterable
+from concurrent import futures
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from pymilvus import DataType, MilvusClient, MilvusException
 
@@ -117,6 +121,46 @@ class _Flusher:
         self._thread.join(30)
 
 
+class LiteServer:
+    """Milvus Lite in this process, served to this process only.
+
+    pymilvus opens a ``.db`` path by starting Milvus Lite's gRPC server on a TCP port of 127.0.0.1,
+    unauthenticated, so any local user could read and rewrite the index. Here the same server listens
+    on a unix socket in a new folder only this user may enter (mode 700), and nothing on TCP.
+    """
+
+    def __init__(self, data_dir: str) -> None:
+        import grpc
+        from milvus_lite import MilvusLite
+        from milvus_lite.adapter.grpc.servicer import MilvusServicer
+        from milvus_lite.exceptions import DataDirLockedError
+        from pymilvus.grpc_gen import milvus_pb2_grpc
+
+        try:
+            self._db = MilvusLite(data_dir)
+        except DataDirLockedError as exc:
+            raise Unavailable(f"cannot open Milvus Lite at {data_dir}: {exc} (Milvus Lite allows one process per "
+                              f"data folder: is another hcg-store running?)", uri=data_dir) from exc
+        self._folder = Path(tempfile.mkdtemp(prefix="logos-milvus-"))
+        self.uri = f"unix:{self._folder / 'grpc.sock'}"
+        self._server = grpc.server(futures.ThreadPoolExecutor(max_workers=8), options=[
+            ("grpc.max_receive_message_length", LITE_MESSAGE_BYTES), ("grpc.max_send_message_length", LITE_MESSAGE_BYTES)])
+        milvus_pb2_grpc.add_MilvusServiceServicer_to_server(MilvusServicer(self._db), self._server)
+        if not self._server.add_insecure_port(self.uri):
+            self.close()
+            raise Unavailable(f"cannot listen on {self.uri} for Milvus Lite", uri=data_dir)
+        self._server.start()
+
+    def close(self) -> None:
+        self._server.stop(grace=2).wait()
+        self._db.close()
+        shutil.rmtree(self._folder, ignore_errors=True)
+
+
+LITE_MESSAGE_BYTES = 256 * 1024 * 1024
+"""The largest gRPC message between hcg-store and its Milvus Lite (a bulk insert)."""
+
+
 class SemanticIndex:
     """One Milvus collection of node embeddings keyed by uuid."""
 
@@ -125,13 +169,14 @@ class SemanticIndex:
         self.collection = collection
         self.ontology = ontology
         self.index = index_for(uri)
-        try:
-            self.client = MilvusClient(uri)
-        except MilvusException as exc:
-            hint = " (Milvus Lite allows one process per data folder: is another hcg-store running?)" \
-                if not is_server(uri) else ""
-            raise Unavailable(f"cannot open Milvus at {uri}: {exc}{hint}", uri=uri) from exc
         self.server = is_server(uri)
+        self._lite = None if self.server else LiteServer(uri)
+        try:
+            self.client = MilvusClient(uri if self._lite is None else self._lite.uri)
+        except MilvusException as exc:
+            if self._lite is not None:
+                self._lite.close()
+            raise Unavailable(f"cannot open Milvus at {uri}: {exc}", uri=uri) from exc
         self.created = False
         """True when the collection was created empty here (new home, or an older layout replaced)."""
         if self.client.has_collection(collection) and not self._layout_matches():
@@ -181,6 +226,8 @@ class SemanticIndex:
         if self._flusher is not None:
             self._flusher.close()
         self.client.close()
+        if self._lite is not None:
+            self._lite.close()
 
     def _written(self) -> None:
         if self._flusher is not None:

@@ -57,6 +57,8 @@ class HcgService:
         self.journal = journal
         self.revision = f"start-{uuid_mod.uuid4()}"
         self._commit_lock = threading.Lock()
+        self._applied = 0
+        """Changes applied since start: a commit validated before the count moved is checked again."""
 
     def recover(self) -> msg.ResyncReply:
         """At start: bring Milvus back in agreement with Neo4j after any crash, a commit cut between the
@@ -78,9 +80,16 @@ class HcgService:
     # the commit path -------------------------------------------------------------------------
     def commit(self, change: GraphChange, reason: str = "") -> msg.Committed | msg.Rejected:
         """Validate the change in its neighbourhood; apply it atomically and re-index, or write nothing."""
+        # validate outside the lock, so a large change being checked holds up no other commit; if a
+        # commit landed meanwhile and changed this one's neighbourhood, check again against what holds
+        seen = self._applied
+        neighbourhood = self.store.commit_context(change)
+        report = self.validate(change, neighbourhood)
         with self._commit_lock:
-            neighbourhood = self.store.commit_context(change)
-            report = self.validate(change, neighbourhood)
+            if self._applied != seen:
+                current = self.store.commit_context(change)
+                if current != neighbourhood:
+                    report = self.validate(change, current)
             if not report.conforms:
                 return msg.Rejected(violations=report.violations)
             change_id = str(uuid_mod.uuid4())
@@ -88,6 +97,7 @@ class HcgService:
             if self.journal is not None:
                 entry = self.journal.begin(change_id, [n.uuid for n in change.upsert_nodes] + list(change.delete_nodes))
             written, linked, removed, unlinked = self.store.apply(change)
+            self._applied += 1
             self.revision = change_id
         if self._reindex(change) and entry is not None:
             entry.unlink()

@@ -6,8 +6,7 @@ import sys
 
 from logos_shared.messages import validator as msg
 from logos_shared.node import Node, run_node
-from logos_shared.ontology import default_domain_path
-from logos_validator.engine import ShapeValidator
+from logos_validator.workers import WorkerPool
 
 
 class ValidatorNode(Node):
@@ -16,12 +15,21 @@ class ValidatorNode(Node):
     service = msg.SERVICE
 
     def on_configure(self) -> None:
-        shapes = ShapeValidator()
-        # the first validation compiles the shapes' SPARQL queries: do it before announcing presence
-        shapes.validate_domain(default_domain_path())
-        self.serve(msg.VALIDATE_CHANGE, lambda r: msg.Validation(report=shapes.validate(r.change, r.neighbourhood)))
-        self.serve(msg.VALIDATE_PLAN,
-                   lambda r: msg.Validation(report=shapes.validate_plan(r.nodes, r.rels, r.context)))
+        # the workers are ready (shapes parsed and compiled) before presence is announced
+        self.pool = WorkerPool(self.config.validator)
+        self.serve(msg.VALIDATE_CHANGE, lambda r: msg.Validation(report=self.pool.validate(r)))
+        self.serve(msg.VALIDATE_PLAN, lambda r: msg.Validation(report=self.pool.validate(r)))
+
+    def on_cleanup(self) -> None:
+        pool = getattr(self, "pool", None)
+        if pool is not None:
+            pool.close()
+
+    def health_detail(self) -> dict[str, str]:
+        pool = self.pool
+        return {"workers": ",".join(map(str, pool.worker_pids())), "idle": str(pool.idle()),
+                "stopped_past_bounds": str(pool.stopped_past_bounds),
+                "time_limit_s": f"{pool.config.time_limit_s:g}", "memory_limit_mb": str(pool.config.memory_limit_mb)}
 
 
 def main() -> int:
