@@ -14,18 +14,21 @@ from logos_shared.messages import endpoints, json_schema
 from logos_shared.messages.base import SCHEMA_VERSION, Error, ErrorCode, HealthReply, HealthRequest
 
 
-SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes"}
+SERVICES = {"hcg-store", "validator", "sophia", "talos", "hermes", "dashboard"}
 """Every process but apollo (the command line) is a service on the bus."""
 
 ENDPOINT_KEYS = {
+    "logos/dashboard/health",
     "logos/hcg-store/commit", "logos/hcg-store/find_causes", "logos/hcg-store/get_current_state",
     "logos/hcg-store/get_concepts", "logos/hcg-store/get_domain_model", "logos/hcg-store/get_entities",
     "logos/hcg-store/get_neighbourhood",
     "logos/hcg-store/get_node", "logos/hcg-store/get_plan", "logos/hcg-store/get_requirements",
     "logos/hcg-store/health", "logos/hcg-store/list_plans", "logos/hcg-store/query", "logos/hcg-store/resync",
     "logos/hcg-store/search",
-    "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
-    "logos/sophia/achieve", "logos/sophia/explain_order", "logos/sophia/explain_step", "logos/sophia/get_goal",
+    "logos/hermes/answer", "logos/hermes/explain", "logos/hermes/health", "logos/hermes/parse",
+    "logos/sophia/achieve", "logos/sophia/explain_instead", "logos/sophia/explain_no_plan",
+    "logos/sophia/explain_order", "logos/sophia/explain_replan", "logos/sophia/explain_step",
+    "logos/sophia/explain_what_if", "logos/sophia/get_goal",
     "logos/sophia/health", "logos/sophia/plan", "logos/sophia/plan_pddl",
     "logos/talos/check_domain", "logos/talos/disturb", "logos/talos/execute", "logos/talos/health",
     "logos/talos/load_scene", "logos/talos/observe",

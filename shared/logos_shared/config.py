@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Annotated
 
 import msgspec
 
@@ -61,6 +62,16 @@ class ValidatorConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Worker processes: requests beyond this many wait for one to be free."""
 
 
+class UiConfig(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
+    """The web dashboard: it listens on 127.0.0.1 at this port."""
+
+    port: Annotated[int, msgspec.Meta(ge=1, le=65535)] = 8765
+
+    @property
+    def origin(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+
 class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     """Everything a LOGOS process needs to find its peers and stores."""
 
@@ -69,6 +80,7 @@ class Config(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     neo4j: Neo4jConfig = Neo4jConfig()
     milvus: MilvusConfig = MilvusConfig()
     validator: ValidatorConfig = ValidatorConfig()
+    ui: UiConfig = UiConfig()
 
     @property
     def home_path(self) -> Path:
@@ -118,6 +130,7 @@ _ENV: dict[str, tuple[str, str, type]] = {
     "LOGOS_VALIDATOR_TIME_LIMIT": ("validator", "time_limit_s", float),
     "LOGOS_VALIDATOR_MEMORY_LIMIT": ("validator", "memory_limit_mb", int),
     "LOGOS_VALIDATOR_WORKERS": ("validator", "workers", int),
+    "LOGOS_UI_PORT": ("ui", "port", int),
 }
 
 
