@@ -363,7 +363,7 @@ class Bus:
         if time.monotonic() >= deadline:
             raise Timeout(f"{endpoint.service}/{endpoint.verb} gave no reply within {timeout:g} s",
                           service=endpoint.service, timeout_s=timeout)
-        if not tried:
+        if not self.directory.instances(endpoint.service):  # as the router said at the last refresh
             raise NoSuchService(f"no such service: {endpoint.service} is not running", service=endpoint.service)
         raise NoReply(f"{endpoint.service} is present but did not answer {endpoint.verb} (it failed, or the role "
                       f"{self.role} may not call it)", service=endpoint.service)
