@@ -94,9 +94,9 @@ class Geometry:
 
     def inner(self, slide: float) -> Box:
         """The tray's inner volume, out by ``slide``."""
-        sx, sy, _ = self.tray_size
-        x1 = self.front + slide - TRAY_WALL
-        return ((x1 - sx + 2 * TRAY_WALL, x1), (self.centre[1] - sy / 2 + TRAY_WALL, self.centre[1] + sy / 2 - TRAY_WALL),
+        sx, sy, _ = map(float, self.tray_size)
+        x1, y = self.front + slide - TRAY_WALL, float(self.centre[1])
+        return ((x1 - sx + 2 * TRAY_WALL, x1), (y - sy / 2 + TRAY_WALL, y + sy / 2 - TRAY_WALL),
                 (self.floor_top, self.floor_top + TRAY_HEIGHT))
 
 
@@ -161,8 +161,8 @@ class Cabinet(BodyKind):
         """The carcass, and the room the drawer sweeps when it opens (knob included)."""
         g = geometry(spec, self.settings(spec))
         carcass = box_of(spec.pose.position, spec.size)
-        (_, _), (y0, y1), (z0, z1) = box_of(tuple(g.tray_centre), tuple(g.tray_size))
-        swept = ((g.front, g.front + g.travel + KNOB[0]), (y0, y1), (z0, z1))
+        (_, _), y, z = box_of(tuple(map(float, g.tray_centre)), tuple(map(float, g.tray_size)))
+        swept = ((g.front, g.front + g.travel + KNOB[0]), y, z)
         return (carcass, swept)
 
     def holds(self, spec: BodySpec) -> tuple[Box, ...]:

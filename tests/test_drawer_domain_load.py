@@ -1,0 +1,69 @@
+"""Bad drawer scenes are refused by name before anything is written: a domain folder whose scene puts
+a block where the drawer opens, and a scene file with a body of a kind its domain lacks. The real
+hcg-store, validator and talos as separate processes, on the real Neo4j."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+
+import neo4j
+import pytest
+
+from logos_shared.ontology import default_domain_path
+
+
+@pytest.fixture()
+def stack(hcg_services, talos_proc):
+    return hcg_services
+
+
+def logos(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "logos_apollo.cli", *args], capture_output=True, text=True,
+                          timeout=180)
+
+
+def node_count(config) -> int:
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        records, _, _ = driver.execute_query("MATCH (n) RETURN count(n) AS c")
+        return records[0]["c"]
+
+
+def test_the_drawer_domain_is_checked_then_loaded(stack):
+    result = logos("ontology", "load", "--domain", "drawer")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "checked drawer against talos: 11 skills, 9 sensors" in result.stdout
+
+
+def test_a_block_where_the_drawer_opens_is_refused_and_nothing_is_loaded(stack, config, tmp_path):
+    for name in ("pick_and_place", "drawer"):  # the drawer imports pick_and_place from beside it
+        shutil.copytree(default_domain_path(name), tmp_path / name)
+    scene = tmp_path / "drawer" / "scene.ttl"
+    text = scene.read_text()
+    blue = "logos:position_x 0.0 ; logos:position_y 0.15 ; logos:position_z 0.42"
+    assert text.count(blue) == 1
+    scene.write_text(text.replace(blue, "logos:position_x -0.1 ; logos:position_y -0.17 ; logos:position_z 0.42"))
+    before = node_count(config)
+    result = logos("ontology", "load", "--domain", str(tmp_path / "drawer"))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert f"{scene}: block blue_block and drawer drawer are in one place (around (-0.1, -0.17, " in result.stderr
+    assert node_count(config) == before
+
+
+def test_a_scene_file_with_a_body_its_domain_cannot_build_is_refused(stack, tmp_path):
+    bad = tmp_path / "piano.toml"
+    bad.write_text("""
+domain = "drawer"
+
+[[bodies]]
+kind = "Piano"
+name = "piano"
+pose = { position = [-0.25, -0.17, 0.45] }
+size = [0.16, 0.18, 0.10]
+""")
+    result = logos("scene", "load", str(bad))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert f"{bad}:" in result.stderr
+    assert "body piano is a Piano, which logos_talos.skills.drawer has no body kind for" in result.stderr
+    assert "nothing loaded" in result.stderr
