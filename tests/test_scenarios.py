@@ -61,3 +61,34 @@ def test_a_malformed_scenario_names_the_file_and_the_scenario(tmp_path):
 def test_a_joint_range_bounds_what_it_names():
     assert JointRange(min=0.1).holds(0.12) and not JointRange(min=0.1).holds(0.05)
     assert JointRange(max=0.01).holds(0.0) and not JointRange(max=0.01).holds(0.02)
+
+
+@pytest.fixture(scope="module")
+def parsers():
+    """A hermes parser per domain, on the domain's own records (in-process search, no services)."""
+    from logos_hermes.model import LocalIndex, default_model
+    from logos_hermes.parser import Parser
+    from logos_hermes.world import World
+
+    model = default_model()
+    made = {}
+
+    def parser(domain: str) -> Parser:
+        if domain not in made:
+            change = load_domain(default_domain_path(domain))
+            nodes, rels = list(change.upsert_nodes), list(change.upsert_rels)
+            world = World.from_records(nodes, rels, records.domain_model(nodes, rels, domain))
+            made[domain] = Parser(world, model, LocalIndex(model, [n for n in nodes if {"Entity", "Concept"} & set(n.labels)]))
+        return made[domain]
+
+    return parser
+
+
+@pytest.mark.parametrize("name", [s.name for s in all_scenarios().values() if s.expect.achieved])
+def test_every_achievable_scenarios_request_reads_as_its_goal(parsers, name):
+    from logos_shared.messages.hermes import ParsedGoal
+
+    scenario = all_scenarios()[name]
+    parsed = parsers(scenario.domain).parse(scenario.request)
+    assert isinstance(parsed, ParsedGoal), parsed
+    assert set(parsed.goal.facts) == set(scenario.goal.facts) and not parsed.goal.facts_not
