@@ -5,7 +5,9 @@ gives, as typed values once read,
 
 - ``request``: the sentence sent to hermes, and ``goal``: the same as a formal goal;
 - ``setup``: formal goals achieved first, in order, through the physics (the start it needs);
-- ``entities``: bodies added to the HCG for this scenario only (an obstacle), as entity views;
+- ``entities``: bodies added to the HCG for this scenario only (an obstacle), or entities of the
+  domain's scene changed for it (a heavier block: the scene entity's uuid with other properties), as
+  entity views;
 - ``disturbance``: armed in talos before the goal (a push after a step, or talos stopping);
 - ``expect``: the outcome: whether sophia achieves the goal, the facts talos's observation must show
   at the end, and ranges the positions of named joints must be in (a drawer's slide).

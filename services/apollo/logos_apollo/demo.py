@@ -53,10 +53,11 @@ class Demo:
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 
     def _set_entities(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
-        """Add the scenario's own bodies to the HCG, and remove those other scenarios added."""
+        """Add (or change) the scenario's own bodies in the HCG, and remove those other scenarios added
+        (a scene entity another scenario changed is back as the domain's load just wrote it)."""
         concepts = records.uuids_by_name(domain.upsert_nodes, "Concept")
-        wanted = {e.uuid for e in scenario.entities}
-        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in wanted}
+        keep = {e.uuid for e in scenario.entities} | {n.uuid for n in domain.upsert_nodes}
+        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in keep}
         nodes, rels = [], []
         for entity in scenario.entities:
             node, is_a = records.entity_records(entity, concepts)
