@@ -74,3 +74,15 @@ def test_nothing_may_stand_where_the_drawer_opens():
     far = msgspec.structs.replace(scene.bodies[0], pose=Pose((0.25, -0.17, 0.45)))  # its open knob out of reach
     problems = placement_problems(msgspec.structs.replace(scene, bodies=(far,)))
     assert any(p.startswith("drawer drawer needs the gripper at") and "out of its reach" in p for p in problems)
+
+
+def test_a_cabinet_too_small_for_its_drawer_is_refused_by_name():
+    scene = domain_scene("drawer")
+    tiny = msgspec.structs.replace(scene.bodies[0], size=(0.05, 0.18, 0.10))
+    (problem,) = placement_problems(msgspec.structs.replace(scene, bodies=(tiny,)))
+    assert problem.startswith("drawer drawer: size (0.05, 0.18, 0.1) is too small for a drawer")
+    far = msgspec.structs.replace(scene.bodies[0], settings={"travel": 0.3})
+    (problem,) = placement_problems(msgspec.structs.replace(scene, bodies=(far,)))
+    assert problem.startswith("drawer drawer: travel 0.3 is more than its tray is deep")
+    with pytest.raises(ValueError, match="too small for a drawer"):
+        World(msgspec.structs.replace(scene, bodies=(tiny,)))

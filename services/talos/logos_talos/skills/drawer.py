@@ -41,6 +41,8 @@ PUSH_SHORT = 0.002
 #: open: the slide is out at least this fraction of its travel; closed: in to within this, metres.
 OPEN_FRACTION, CLOSED_WITHIN = 0.8, 0.01
 SLIDE_DAMPING, TRAY_MASS = 2.0, 0.3
+#: the smallest cabinet whose tray takes a 4 cm block with room for the fingers, metres.
+MIN_SIZE = (0.12, 0.16, 0.09)
 FINGER_TIME, SETTLE_TIME = 0.6, 1.5
 #: a carried block passes this far above the cabinet and what stands on the table.
 PASS_CLEARANCE = 0.03
@@ -121,6 +123,17 @@ class Cabinet(BodyKind):
     """A cabinet with one drawer: ``pose``/``size`` are the carcass's box; the drawer opens along +x."""
 
     Settings = DrawerSettings
+
+    def settings(self, spec: BodySpec) -> DrawerSettings:
+        """The drawer's settings; raises ``ValueError`` when the cabinet is too small for a drawer a block
+        fits in, or the drawer would slide out further than its tray is deep."""
+        settings = super().settings(spec)
+        if any(s < m for s, m in zip(spec.size, MIN_SIZE)):
+            raise ValueError(f"drawer {spec.name}: size {spec.size} is too small for a drawer (at least {MIN_SIZE})")
+        depth = spec.size[0] - WALL - GAP - TRAY_WALL  # the back wall of the tray stays in the cabinet
+        if settings.travel > depth:
+            raise ValueError(f"drawer {spec.name}: travel {settings.travel} is more than its tray is deep ({depth:.3f})")
+        return settings
 
     def build(self, world, spec: BodySpec) -> None:
         g = geometry(spec, self.settings(spec))
