@@ -151,7 +151,7 @@ def test_only_sophia_moves_the_robot_and_only_the_operator_pushes(private_talos)
     step = talos.Execute(step=Step(schema="NoSuchSkill", args=()))
     push = talos.Push(body="no_such_body", displacement=(0.01, 0.0))
     outcomes = {}
-    for role in ("sophia", "operator", "hermes", "hcg-store"):
+    for role in ("sophia", "operator", "hermes", "hcg-store", "dashboard"):
         with Bus(private_talos.bus, role=role) as bus:
             outcomes[role, "execute"] = _answered(bus, talos.EXECUTE, step)
             outcomes[role, "simulate"] = _answered(bus, talos.SIMULATE, talos.Simulate(steps=(step.step,)))

@@ -161,8 +161,7 @@ class Handler(BaseHTTPRequestHandler):
                             "Content-Length": str(len(body))}.items():
             self.send_header(name, value)
         self.end_headers()
-        if self.command != "HEAD":
-            self.wfile.write(body)
+        self.wfile.write(body)
 
     def _json(self, status: int, data) -> None:
         self._send(status, json.dumps(data).encode(), "application/json")

@@ -58,8 +58,8 @@ let currentPlan = "";
 const planGraph = cytoscape({
   container: $("plan-graph"),
   style: [
-    { selector: "node", style: { label: "data(label)", "text-wrap": "wrap", "text-max-width": 130, "font-size": 10,
-      "text-valign": "center", shape: "round-rectangle", width: 140, height: 38, "background-color": "#dce6f7",
+    { selector: "node", style: { label: "data(label)", "text-wrap": "wrap", "text-max-width": 190, "font-size": 12,
+      "text-valign": "center", shape: "round-rectangle", width: 200, height: 40, "background-color": "#dce6f7",
       "border-width": 1, "border-color": "#2d6cdf" } },
     { selector: "node.terminal", style: { "background-color": "#eef0f3", "border-color": "#9aa4b1", width: 60 } },
     { selector: "node.executing", style: { "background-color": "#fff2c2" } },
@@ -69,6 +69,8 @@ const planGraph = cytoscape({
     { selector: "edge", style: { "curve-style": "bezier", "target-arrow-shape": "triangle", width: 1.5,
       "font-size": 8, label: "data(label)", "text-rotation": "autorotate", color: "#2d4e8a" } },
     { selector: "edge.causal", style: { "line-color": "#2d6cdf", "target-arrow-color": "#2d6cdf" } },
+    { selector: "edge.from-init", style: { "text-opacity": 0, width: 1, "line-color": "#a9c1ee", "target-arrow-color": "#a9c1ee" } },
+    { selector: "edge.from-init:selected, edge.from-init.hover", style: { "text-opacity": 1 } },
     { selector: "edge.order", style: { "line-style": "dashed", "line-color": "#9aa4b1", "target-arrow-color": "#9aa4b1" } },
   ],
   userZoomingEnabled: true,
@@ -89,7 +91,7 @@ function showPlan(item) {
   links.forEach((l, i) => {
     linked.add(`${l.producer}>${l.consumer}`);
     elements.push({ data: { id: `l${i}`, source: name(l.producer), target: name(l.consumer),
-      label: (l.negated ? "not " : "") + fact(l.fact) }, classes: "causal" });
+      label: (l.negated ? "not " : "") + fact(l.fact) }, classes: l.producer === -1 ? "causal from-init" : "causal" });
   });
   precedes.filter((o) => !linked.has(`${o.before}>${o.after}`)).forEach((o, i) => {
     elements.push({ data: { id: `o${i}`, source: name(o.before), target: name(o.after), label: "" }, classes: "order" });
@@ -112,7 +114,7 @@ function layered(graph) {
   for (const [id, row] of Object.entries(level)) (rows[row] ||= []).push(id);
   const positions = {};
   for (const [row, ids] of Object.entries(rows)) {
-    ids.forEach((id, i) => { positions[id] = { x: (i - (ids.length - 1) / 2) * 170, y: row * 80 }; });
+    ids.forEach((id, i) => { positions[id] = { x: (i - (ids.length - 1) / 2) * 230, y: row * 75 }; });
   }
   return positions;
 }
@@ -125,6 +127,8 @@ function paintSteps() {
   });
 }
 
+planGraph.on("mouseover", "edge.from-init", (e) => e.target.addClass("hover"));
+planGraph.on("mouseout", "edge.from-init", (e) => e.target.removeClass("hover"));
 planGraph.on("tap", "node.step", (event) => {
   $("why-step").value = event.target.data("step");
   $("why-before").value = "";
