@@ -32,19 +32,13 @@ class Calls(Protocol):
 
 
 # from the page -------------------------------------------------------------------------------
-class Choice(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
-    """The answer to a clarifying question: the words it asked about, the entity chosen."""
-
-    words: Text
-    entity: Id
-
-
 class SendRequest(Message, tag="request"):
     """A sentence for hermes; with the answers to its clarifying questions, and whether the user
     confirmed a goal hermes was not sure of."""
 
     utterance: Text
-    choices: Annotated[tuple[Choice, ...], msgspec.Meta(max_length=16)] = ()
+    choices: Annotated[tuple[hermes.Choice, ...], msgspec.Meta(max_length=16)] = ()
+    """The answers to hermes's clarifying questions about `utterance`, in the order asked."""
     confirmed: bool = False
 
 
@@ -125,8 +119,11 @@ class Actions:
 
     def send(self, request: SendRequest) -> Message:
         """Parse the sentence (with its answers) and start the goal, unless hermes asks or declines."""
-        utterance = answered(request.utterance, request.choices)
-        reply = self.bus.call(hermes.PARSE, hermes.Parse(utterance=utterance), timeout=PARSE_TIMEOUT_S)
+        if request.choices:
+            reply = self.bus.call(hermes.ANSWER, hermes.Answer(utterance=request.utterance, choices=request.choices),
+                                  timeout=PARSE_TIMEOUT_S)
+        else:
+            reply = self.bus.call(hermes.PARSE, hermes.Parse(utterance=request.utterance), timeout=PARSE_TIMEOUT_S)
         if not isinstance(reply, hermes.ParsedGoal):
             return reply
         if reply.needs_confirmation and not request.confirmed:
@@ -152,16 +149,6 @@ class Actions:
         current, earlier = owned_states(uuid, around.nodes, around.rels)
         return EntityHistory(entity=name, uuid=uuid, current=current, earlier=earlier,
                              seen=tuple(self._history(name)))
-
-
-def answered(utterance: str, choices: tuple[Choice, ...]) -> str:
-    """The sentence with each clarified phrase replaced by the entity chosen for it."""
-    for choice in choices:
-        at = utterance.lower().find(choice.words.lower())
-        if at < 0:
-            raise BadRequest(f"the request does not contain {choice.words!r}", path="$.choices")
-        utterance = utterance[:at] + choice.entity + utterance[at + len(choice.words):]
-    return utterance
 
 
 def owned_states(uuid: str, nodes, rels) -> tuple[tuple[str, ...], tuple[str, ...]]:

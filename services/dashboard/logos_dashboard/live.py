@@ -74,8 +74,9 @@ class LiveView:
                 pass
 
     def _picture(self) -> list[News]:
-        news = [News(k, v) for k, v in (("scene", self.scene), ("world", self.world), ("goal", self.goal),
-                                        ("plan", self.plan)) if v is not None]
+        # the plan before the goal's stages, which mark its steps
+        news = [News(k, v) for k, v in (("scene", self.scene), ("world", self.world), ("plan", self.plan),
+                                        ("goal", self.goal)) if v is not None]
         news += [News("rejection", r) for r in self.rejections]
         return news
 

@@ -9,11 +9,10 @@ import msgspec
 import pytest
 
 from logos_dashboard.actions import (
-    PAGE_REQUEST, Actions, Choice, GoalStarted, NeedsConfirmation, SendRequest, answered, owned_states,
+    PAGE_REQUEST, Actions, GoalStarted, NeedsConfirmation, SendRequest, owned_states,
 )
 from logos_dashboard.live import LiveView
 from logos_shared.domain import Goal
-from logos_shared.errors import BadRequest
 from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages import hermes, sophia
@@ -100,12 +99,12 @@ def test_a_sentence_becomes_a_goal_unless_hermes_asks_or_is_unsure():
     assert isinstance(Actions(bus).answer(SendRequest(utterance="red to bin", confirmed=True)), GoalStarted)
 
 
-def test_an_answer_to_a_question_names_the_chosen_entity_in_the_sentence():
-    choice = Choice(words="the block", entity="blue_block")
-    assert answered("put the block in the bin", (choice,)) == "put blue_block in the bin"
-    assert answered("Put The Block in the bin", (choice,)) == "Put blue_block in the bin"
-    with pytest.raises(BadRequest, match="does not contain 'the block'"):
-        answered("put it in the bin", (choice,))
+def test_the_answer_to_a_question_goes_back_to_hermes_with_the_sentence():
+    choice = hermes.Choice(words="the block", entity="blue_block")
+    bus = Replies(answer=PARSED, achieve=sophia.AchieveAccepted(goal_id="g1"))
+    started = Actions(bus).answer(SendRequest(utterance="put the block in the bin", choices=(choice,)))
+    assert isinstance(started, GoalStarted)
+    assert bus.asked[0] == ("answer", hermes.Answer(utterance="put the block in the bin", choices=(choice,)))
 
 
 def test_page_requests_are_typed_and_bounded():
