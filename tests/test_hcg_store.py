@@ -26,7 +26,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.ontology import default_domain_path, load_domain
-from support.waiting import wait_until
+from support.waiting import wait_subscribed, wait_until
 
 
 PDDL = Path(__file__).resolve().parent / "data" / "pddl"
@@ -182,8 +182,13 @@ def test_invalid_change_is_rejected_and_writes_nothing(config, bus, loaded):
         upsert_nodes=(process,),
         upsert_rels=(RelRecord("PERFORMED_BY", process.uuid, camera),),
     )
-    reply = bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=30)
-    assert isinstance(reply, hcg.Rejected)
+    refusals = []
+    with bus.subscribe(hcg.REJECTIONS, refusals.append):
+        wait_subscribed(bus.config, hcg.REJECTIONS)
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="a step of no plan"), timeout=30)
+        assert isinstance(reply, hcg.Rejected)
+        wait_until(lambda: refusals, 30, "the refusal published on hcg/rejections")
+    assert refusals == [hcg.ChangeRejected(violations=reply.violations, reason="a step of no plan", nodes=1, rels=1)]
     paths = {v.path for v in reply.violations if v.focus_node == process.uuid}
     assert {"CAUSES|DELETES", "^HAS_STEP"} <= paths  # no effect, and in no plan
     assert node_count(config) == before

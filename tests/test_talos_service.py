@@ -185,6 +185,24 @@ def test_world_samples_follow_executed_steps_and_pushes(world):
     assert pushed.state.poses["blue_block"].position[0] == pytest.approx(x0 + 0.05, abs=0.01)
 
 
+def test_the_moving_world_is_published_frame_by_frame_while_a_step_executes(world):
+    got = Collector()
+    with world.subscribe(talos.WORLD_FRAMES, got):
+        wait_subscribed(world.config, talos.WORLD_FRAMES)
+        start = observe(world)
+        step = pick_and_place()[0]
+        outcome = execute(world, step)
+        period = 1 / talos.FRAME_RATE
+        frames = got.wait(int((outcome.observed.time - start.time) / period) - 1)
+    times = [f.time for f in frames]
+    assert times[0] == pytest.approx(start.time, abs=period)
+    assert all(period - 1e-6 <= b - a < 2 * period for a, b in zip(times, times[1:])), times
+    assert all(f.step == step and {"gripper", "red_block", "target_bin"} <= set(f.poses) for f in frames)
+    first, last = frames[0].tool_position, frames[-1].tool_position
+    assert first == pytest.approx(start.tool_position, abs=0.01)
+    assert last == pytest.approx(outcome.observed.tool_position, abs=0.02) and last != first
+
+
 def test_reset_returns_to_the_initial_state_and_recordings_are_written(world, config):
     initial = observe(world)
     execute(world, pick_and_place()[0])
