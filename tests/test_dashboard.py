@@ -7,7 +7,7 @@ Screenshots go to the test's tmp folder and to ``test-artifacts/dashboard/``."""
 from __future__ import annotations
 
 import http.client
-import os
+import json
 import re
 import shutil
 import subprocess
@@ -67,11 +67,11 @@ def token_of(user) -> str:
     return (Path(user["LOGOS_HOME"]) / "ui" / "token").read_text().strip()
 
 
-def get(user, path: str, method: str = "GET", **headers: str) -> http.client.HTTPResponse:
+def get(user, path: str, method: str = "GET", body: bytes | None = None, **headers: str) -> http.client.HTTPResponse:
     port = int(user["port"])
     headers.setdefault("Host", f"127.0.0.1:{port}")
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
-    conn.request(method, path, body=b"{}" if method == "POST" else None, headers=headers)
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    conn.request(method, path, body=body if body is not None else b"{}" if method == "POST" else None, headers=headers)
     response = conn.getresponse()
     response.body = response.read()
     conn.close()
@@ -114,8 +114,14 @@ def test_only_the_token_gets_in(user):
     assert get(user, "/api", "POST", Cookie=cookie, Origin="http://evil.example").status == 403
     assert get(user, "/api", "POST", Cookie=cookie).status == 403  # a change without the page's Origin
     assert get(user, "/api", "POST", Origin=f"http://127.0.0.1:{user['port']}").status == 401
-    bad = get(user, "/api", "POST", Cookie=cookie, Origin=f"http://127.0.0.1:{user['port']}")
+    origin = f"http://127.0.0.1:{user['port']}"
+    bad = get(user, "/api", "POST", Cookie=cookie, Origin=origin)
     assert bad.status == 400 and b"type" in bad.body  # a page request of no known kind, named
+    huge = get(user, "/api", "POST", Cookie=cookie, Origin=origin, **{"Content-Length": "99999999"})
+    assert huge.status == 400 and b"Content-Length" in huge.body
+    question = get(user, "/api", "POST", Cookie=cookie, Origin=origin, body=b'{"type": "why", "plan_id": "nosuch", "step": 0}')
+    assert question.status in (400, 404), question.body  # the services' typed error, passed on
+    assert json.loads(question.body)["type"] == "error"
 
 
 @pytest.fixture()

@@ -13,7 +13,7 @@ from typing import Annotated, Any, Protocol
 import msgspec
 
 from logos_shared import records
-from logos_shared.errors import BadRequest
+from logos_shared.errors import NotFound
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import hermes, sophia
 from logos_shared.messages.base import Message
@@ -144,7 +144,7 @@ class Actions:
         found = self.bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
         uuid = next((e.uuid for e in records.entities(found.nodes, found.rels) if e.name == name), None)
         if uuid is None:
-            raise BadRequest(f"no entity named {name!r} in the world", path="$.entity")
+            raise NotFound(f"no entity named {name!r} in the world", entity=name)
         around = self.bus.call(hcg.GET_NEIGHBOURHOOD, hcg.GetNeighbourhood(uuid=uuid))
         current, earlier = owned_states(uuid, around.nodes, around.rels)
         return EntityHistory(entity=name, uuid=uuid, current=current, earlier=earlier,

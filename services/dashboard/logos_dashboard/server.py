@@ -87,6 +87,8 @@ class DashboardServer(ThreadingHTTPServer):
 class Handler(BaseHTTPRequestHandler):
     server: DashboardServer
     protocol_version = "HTTP/1.1"
+    timeout = 30
+    """Seconds a connection may stay silent while a request is read (the live stream writes on)."""
 
     def log_message(self, format: str, *args) -> None:  # noqa: A002 - the base class's name
         log.debug("%s %s", self.address_string(), format % args)
@@ -120,10 +122,11 @@ class Handler(BaseHTTPRequestHandler):
         if url.path != "/api":
             self._send(404, b"not found\n", "text/plain")
             return
-        length = int(self.headers.get("Content-Length") or 0)
-        if length > MAX_BODY:
-            self._error(400, "bad_request", f"a request may have at most {MAX_BODY} bytes")
+        length = self.headers.get("Content-Length", "")
+        if not length.isdigit() or int(length) > MAX_BODY:
+            self._error(400, "bad_request", f"a request needs a Content-Length of at most {MAX_BODY} bytes")
             return
+        length = int(length)
         body = self.rfile.read(length)
         try:
             request = PAGE_REQUEST.decode(body)

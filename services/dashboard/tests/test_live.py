@@ -15,6 +15,8 @@ from logos_dashboard.live import LiveView
 from logos_shared.domain import Goal
 from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, RelRecord
+from logos_shared.errors import NotFound
+from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import hermes, sophia
 from logos_shared.records import state_node
 
@@ -125,3 +127,9 @@ def test_an_entity_owns_what_holds_now_and_what_it_held_before():
             RelRecord("HAS_STATE", "gripper", held.uuid, {"current": True})]
     assert owned_states("b", [block, on_table, held, in_bin], rels) == (("in(red_block, target_bin)",),
                                                                        ("on(red_block, table)",))
+
+
+def test_the_history_of_an_entity_the_world_lacks_is_not_found():
+    bus = Replies(get_entities=hcg.Subgraph(nodes=()))
+    with pytest.raises(NotFound, match="no entity named 'unicorn'"):
+        Actions(bus).answer(PAGE_REQUEST.decode(b'{"type": "history", "entity": "unicorn"}'))
