@@ -57,6 +57,12 @@ def logos(env, *args, timeout=400) -> subprocess.CompletedProcess:
                           text=True, timeout=timeout)
 
 
+def fact_json(text: str) -> dict:
+    """A fact as the JSON output writes it."""
+    fact = Fact.parse(text)
+    return {"predicate": fact.predicate, "args": list(fact.args)}
+
+
 def query(env, cypher: str) -> list[list]:
     result = logos(env, "--json", "query", cypher, timeout=60)
     assert result.returncode == 0, result.stderr
@@ -202,7 +208,7 @@ def test_surprise_push_is_noticed_and_replanned(user, stack_up):
     assert why.returncode == 0, why.stdout + why.stderr
     replan = json.loads(why.stdout)
     [replaced] = replan["answers"][0]["replacements"]
-    assert replaced["kind"] == "observation" and "arm_at(gripper, red_block)" in replaced["contradicted"]
+    assert replaced["kind"] == "observation" and fact_json("arm_at(gripper, red_block)") in replaced["contradicted"]
     assert {(l["producer"], l["consumer"]) for l in replaced["links"]} >= {(0, 1)}  # MoveToPreGrasp's link to Grasp
     assert all(c["uuid"] in " ".join(replan["sentences"]) for c in replan["answers"][0]["cites"])
     assert_nothing_running(user)
@@ -471,7 +477,7 @@ def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(runnin
     number = next(line.split(".")[0].strip() for line in listed.splitlines() if "(blue_block)" in line)
     asked.type(number)
     assert asked.finish() == 0, asked.output
-    assert "goal: in(blue_block, target_bin)" in asked.output and "rehearsal succeeded" in asked.output
+    assert "in(blue_block, target_bin)" in asked.output and "rehearsal succeeded" in asked.output
 
     scripted = logos(running, "--json", "plan", request)
     assert scripted.returncode == 1
@@ -482,7 +488,7 @@ def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(runnin
 
     chosen = logos(running, "plan", request, "--choose", "green_block")
     assert chosen.returncode == 0, chosen.stdout + chosen.stderr
-    assert "goal: in(green_block, target_bin)" in chosen.stdout
+    assert "in(green_block, target_bin)" in chosen.stdout
     wrong = logos(running, "plan", request, "--choose", "camera")
     assert wrong.returncode == 1 and "not one of the choices" in wrong.stderr
     assert "Traceback" not in wrong.stderr + chosen.stderr
@@ -507,10 +513,10 @@ def test_why_not_what_if_and_instead_against_the_planner(running, stack_config):
                   "--formal", "arm_at(gripper, green_block)")
     assert there.returncode == 0, there.stdout + there.stderr
     answer = json.loads(there.stdout)["answer"]
-    assert answer["added"] == ["arm_at(gripper, green_block)"] and answer["feasible"] and answer["steps"] == []
+    assert answer["added"] == [fact_json("arm_at(gripper, green_block)")] and answer["feasible"] and answer["steps"] == []
     closed = json.loads(logos(running, "--json", "what-if", "not gripper_empty(gripper)",
                               "--formal", "arm_at(gripper, green_block)").stdout)["answer"]
-    assert closed["removed"] == ["gripper_empty(gripper)"]
+    assert closed["removed"] == [fact_json("gripper_empty(gripper)")]
     assert closed["feasible"] is already_there  # nothing opens a gripper that holds nothing
     with Bus(stack_config.bus) as bus:
         assert bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState()).facts == before  # nothing written

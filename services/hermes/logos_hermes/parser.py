@@ -28,11 +28,10 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Mapping
-from types import MappingProxyType
 from dataclasses import dataclass, field
+from types import MappingProxyType
 
 import msgspec
-
 import numpy as np
 
 from logos_shared.domain import Goal
@@ -69,6 +68,7 @@ EMBED_MARGIN = 0.08
 PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "upon", "atop", "to", "towards",
                              "toward", "over", "above", "at"})
 NO_CHOICES: Mapping[str, str] = MappingProxyType({})
+"""No answers to clarifying questions yet."""
 UNCUED_ACCEPT = 0.8
 """Least confidence for a reading whose relation the clause's verb does not name, when the verb's own
 relation does not fit the entities (below it the request is declined with that misfit)."""
