@@ -49,8 +49,9 @@ POSITION_WORDS: dict[str, str] = {
     "middle": "middle", "centre": "middle", "center": "middle", "central": "middle",
 }
 NEAREST_WORDS: dict[str, str] = {"nearest": "nearest", "closest": "nearest", "furthest": "furthest",
-                                  "farthest": "furthest"}
-"""``the block nearest (to) the bin``: the entity whose position is nearest (furthest from) another's."""
+                                  "farthest": "furthest", "leftof": "left", "rightof": "right"}
+"""``the block nearest (to) the bin``: the entity whose position is nearest (furthest from) another's;
+``the block (to the) left of the blue one``: the nearest on that side of it."""
 EXCEPT_WORDS = frozenset({"but", "except", "excluding", "besides", "apart"})
 """``every block but the green one``: the phrase after it is left out of the quantified one before."""
 NEGATION_WORDS = frozenset({"not", "never", "nor"})
@@ -90,6 +91,8 @@ PHRASES: tuple[tuple[str, str], ...] = (
     (r"\bnext to\b", "next"),
     (r"\bwhat's\b", "whats"),
     (r"\baway from\b", "outof"),
+    (r"\b(?:(?:to|on) the )?left of\b", "leftof"),
+    (r"\b(?:(?:to|on) the )?right of\b", "rightof"),
     (r"\bapart from\b", "except"),
     (r"\bother than\b", "except"),
     (r"\bno longer\b", "not"),

@@ -155,6 +155,8 @@ class Reading:
     words: str = ""
     objects: list[EntityInfo] = field(default_factory=list)
     destination: dict[str, list[EntityInfo]] = field(default_factory=dict)
+    stays: bool = False
+    """The facts say where things stay (``do not move X``): they hold in a negated clause too."""
 
 
 def _asked_words(role: Role) -> str:
@@ -238,7 +240,9 @@ class Parser:
                     "plan, or look at the graph for the current state)."))
             return self._off_topic()
         off_topic_words = set(words) & lexicon.OFF_TOPIC_WORDS
-        if (not about_world and not cues) or (off_topic_words and not (cues and about_world)):
+        if not cues and not any(m.prep for m in mentions):
+            return self._off_topic()  # neither a verb of the domain nor a destination: not a request
+        if off_topic_words and not (cues and about_world):
             return self._off_topic()
         try:
             result = self._parse_clauses(clauses, dict(chosen or {}))
@@ -386,7 +390,7 @@ class Parser:
                             mentions[-1].near = (lexicon.NEAREST_WORDS[t], other_np)
                         mentions[-1].tokens += [t, *other_np.tokens]
                     continue
-            if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and toks[i + 1] in self._all_cues):
+            if t in lexicon.PREPOSITIONS and not (t == "to" and i + 1 < n and self._is_cue(toks, i + 1)):
                 prep = t
                 i += 1
                 continue
@@ -606,7 +610,7 @@ class Parser:
     def _nearest(self, m: Mention, cands: list[EntityInfo], antecedents: list[EntityInfo],
                  chosen: Mapping[str, str], evidence: list[GroundingEvidence]) -> Grounded:
         """``the block nearest the bin``: the candidate at the least (``furthest``: greatest) distance
-        along the table from the entity named after it."""
+        along the table from the entity named after it; ``left of`` / ``right of``: the nearest on that side."""
         which, other = m.near
         ref = self._ground(other, antecedents, chosen)
         if ref.missing is not None:
@@ -616,8 +620,13 @@ class Parser:
         if len(refs) != 1 or not placed:
             return Grounded(m, cands, [], 0.5)
         ref_x = refs[0].x
+        if which in ("left", "right"):  # seen from the camera, as the position words are
+            placed = [e for e in placed if (e.x < ref_x - NEAR_TIE_M if which == "left" else e.x > ref_x + NEAR_TIE_M)]
+            if not placed:
+                return Grounded(m, [], evidence, 0.0, MissingReference(
+                    m.text, f"nothing fits that is {which} of {refs[0].phrase}", tuple(sorted(e.name for e in cands))))
         distance = {e.name: abs(e.x - ref_x) for e in placed}
-        ordered = sorted(placed, key=lambda e: distance[e.name] if which == "nearest" else -distance[e.name])
+        ordered = sorted(placed, key=lambda e: -distance[e.name] if which == "furthest" else distance[e.name])
         # two candidates at the same distance stay two: the mention is then ambiguous, and asked about
         best = [e for e in ordered if abs(distance[e.name] - distance[ordered[0].name]) <= NEAR_TIE_M]
         for e in best:
@@ -860,10 +869,13 @@ class Parser:
                 cued = next((r for r in readings if r.problem == "mismatch"
                              and set(clause.cues) & set(r.template.cues + r.template.strong_cues)), None)
                 best = cued or best
+            if clause.negated and best.problem == "missing" and best.objects:
+                # "do not move the green block": it stays where it is
+                best = self._staying(best)
             if best.problem:
                 raise Outcome(self._problem(best, readings))
             for f in best.facts:
-                if clause.negated:
+                if clause.negated and not best.stays:
                     if f not in facts_not:
                         facts_not.append(f)
                 elif f not in facts:
@@ -921,6 +933,15 @@ class Parser:
             return None
         return Reading(t, previous.rank, confidence=previous.confidence * score * 0.95, facts=facts,
                        evidence=evidence, objects=objs, destination=previous.destination)
+
+    def _staying(self, reading: Reading) -> Reading:
+        """``do not move X``: the goal that X stays where it is now (in or on what holds it)."""
+        names = {e.name for e in reading.objects}
+        where = [f for f in sorted(self.world.facts) if f.predicate in ("in", "on") and f.args[0] in names]
+        if not where:
+            return reading
+        return Reading(reading.template, reading.rank, confidence=0.85, facts=where, evidence=reading.evidence,
+                       objects=reading.objects, stays=True)
 
     def _template_text(self, t: GoalTemplate) -> str:
         return f"{t.predicate}({', '.join('?' + a for a in t.args)}) ({t.summary.format(**{a: a for a in t.args})})"
