@@ -32,7 +32,7 @@ from logos_shared.plans import (
     WhatIf,
 )
 from logos_shared.records import StoredPlan
-from logos_sophia.planning import LimitReached, PlanFound, Unsolvable, solve
+from logos_sophia.planning import LimitReached, PlanFound, Unsolvable, solve, validate
 
 TIME_LIMIT_S = 5.0
 """Per planner call of an explanation (several calls make one answer)."""
@@ -220,7 +220,8 @@ def compare_alternative(model: DomainModel, goal: Goal, plan: Plan, step: int, a
                         plan_id: str, citer: Citer, time_limit: float = TIME_LIMIT_S) -> AlternativeComparison:
     """Plan the goal again with ``alternative`` in place of the plan's step ``step``: the steps before
     it kept, the alternative's preconditions reached and the alternative taken there, then the goal
-    reached, the replaced step forbidden throughout; compared by feasibility and cost."""
+    reached, the replaced step forbidden throughout; the plan so made is validated step by step from
+    the initial state, then compared by feasibility and cost."""
     chosen = plan.steps[step]
     start = initial_state(plan, model.facts)
     before = state_before(plan, step, model.facts)
@@ -261,6 +262,10 @@ def compare_alternative(model: DomainModel, goal: Goal, plan: Plan, step: int, a
                 reason=f"after {alternative.signature} the goal cannot be reached: {_why(found)}", **base)
         suffix = list(found.plan.steps)
     steps = prefix + [alternative] + suffix
+    report = validate(steps, msgspec.structs.replace(model, facts=tuple(sorted(start))), goal)
+    if not report.valid:
+        return AlternativeComparison(verdict="infeasible", cites=_cites(cites),
+                                     reason=f"the plan with it does not validate: {report.message}", **base)
     cost = float(sum(s.cost for s in steps))
     verdict = "costlier" if cost > plan.cost + 1e-9 else "cheaper" if cost < plan.cost - 1e-9 else "as_good"
     return AlternativeComparison(verdict=verdict, alternative_cost=cost, alternative_steps=tuple(s.signature for s in steps),
