@@ -112,7 +112,7 @@ class ExplainInstead(Message, tag="explain_instead"):
     plan_id: str
     step: Annotated[int, msgspec.Meta(ge=0)]
     instead: Annotated[str, msgspec.Meta(max_length=500)] = ""
-    achieving: tuple[Fact, ...] = ()
+    achieving: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=64)] = ()
 
 
 class ExplainReplan(Message, tag="explain_replan"):
@@ -135,8 +135,8 @@ class ExplainWhatIf(Message, tag="explain_what_if"):
     of the state, nothing executed, nothing written to the HCG."""
 
     goal: Goal
-    added: tuple[Fact, ...] = ()
-    removed: tuple[Fact, ...] = ()
+    added: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=1000)] = ()
+    removed: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=1000)] = ()
     time_limit_s: Seconds = 5.0
 
 
