@@ -4,6 +4,10 @@ A ``Plan`` is a sequence of ground ``PlanStep`` s with its **causal links** (``p
 consumer``; ``INIT`` (-1) stands for the initial state, ``GOAL`` (-2) for the goal) and its
 **necessary orderings** (from causal links and threats; ``precedes`` is their transitive reduction,
 the PRECEDES edges of the HCG). Sophia computes them; hermes renders them; apollo shows them.
+
+A step of an ADL domain says in ``because`` under which condition it changed a fact: the condition
+of the conditional effect that fired, or the body of the axiom that derived the fact. A causal link
+from such a step carries that condition (``condition``, ``condition_not``).
 """
 
 from __future__ import annotations
@@ -23,6 +27,23 @@ def step_label(i: int) -> str:
     return "INIT" if i == INIT else "GOAL" if i == GOAL else f"step {i}"
 
 
+class Because(msgspec.Struct, frozen=True):
+    """Why a step made ``fact`` true (false when ``negated``): the facts that held (``requires``) and
+    did not (``requires_not``) for it to happen: the condition of the conditional effect that fired,
+    in the state before the step, or (``derived``) the body of the axiom that derived the fact, in
+    the state after it."""
+
+    fact: Fact
+    negated: bool = False
+    requires: tuple[Fact, ...] = ()
+    requires_not: tuple[Fact, ...] = ()
+    derived: bool = False
+
+    def __str__(self) -> str:
+        parts = [str(f) for f in self.requires] + [f"not {f}" for f in self.requires_not]
+        return ", ".join(parts) if parts else "always"
+
+
 class PlanStep(msgspec.Struct, frozen=True):
     """One ground action of a plan, with its ground preconditions and effects."""
 
@@ -34,6 +55,8 @@ class PlanStep(msgspec.Struct, frozen=True):
     requires_not: tuple[Fact, ...] = ()
     causes: tuple[Fact, ...] = ()
     deletes: tuple[Fact, ...] = ()
+    because: tuple[Because, ...] = ()
+    """The conditions of the changes that came from conditional effects or axioms."""
 
     @property
     def signature(self) -> str:
@@ -51,13 +74,24 @@ class CausalLink(msgspec.Struct, frozen=True):
     fact: Fact
     consumer: int
     negated: bool = False
+    condition: tuple[Fact, ...] = ()
+    """With ``condition_not``: the producer's ``because`` for the fact (empty for a plain effect)."""
+    condition_not: tuple[Fact, ...] = ()
 
     @property
     def literal(self) -> str:
         return f"not {self.fact}" if self.negated else str(self.fact)
 
+    @property
+    def produced(self) -> str:
+        """The literal with the condition under which the producer made it hold."""
+        if not self.condition and not self.condition_not:
+            return self.literal
+        when = ", ".join([str(f) for f in self.condition] + [f"not {f}" for f in self.condition_not])
+        return f"{self.literal} (as {when})"
+
     def __str__(self) -> str:
-        return f"{step_label(self.producer)} --{self.literal}--> {step_label(self.consumer)}"
+        return f"{step_label(self.producer)} --{self.produced}--> {step_label(self.consumer)}"
 
 
 class OrderingReason(msgspec.Struct, frozen=True):
@@ -155,7 +189,7 @@ class StepJustification(msgspec.Struct, frozen=True, tag="step_justification"):
         parts = []
         for k, link in enumerate(self.chain):
             lead = self.labels[k] if k == 0 else "which"
-            parts.append(f"{lead} produces {link.literal} used by {self.labels[k + 1]}")
+            parts.append(f"{lead} produces {link.produced} used by {self.labels[k + 1]}")
         return ", ".join(parts)
 
 

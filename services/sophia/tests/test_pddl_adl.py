@@ -210,7 +210,7 @@ def test_memory_limit_stops_the_search(tmp_path):
 
 def test_causal_links_name_fired_conditions_and_derived_facts(tmp_path):
     from logos_shared.facts import Fact
-    from logos_sophia.planning import INIT, explain_order, explain_step, solve_pddl
+    from logos_sophia.planning import GOAL, INIT, explain_order, explain_step, solve_pddl
 
     (tmp_path / "d.pddl").write_text(LAMPS)
     (tmp_path / "p.pddl").write_text("""(define (problem p) (:domain lamps) (:objects a b c - lamp s1 s2 - switch)
@@ -225,5 +225,13 @@ def test_causal_links_name_fired_conditions_and_derived_facts(tmp_path):
     assert Fact("dark", ()) in first.causes and Fact("on", ("a",)) in first.deletes
     links = {(lk.producer, str(lk.fact), lk.consumer) for lk in plan.causal_links}
     assert (INIT, "on(a)", 0) in links and (0, "dark()", 1) in links
-    assert "produces dark() used by step 1 fix(c)" in str(explain_step(plan, 0))
-    assert "dark()" in str(explain_order(plan, 0, 1))
+    # the link says why: the derived fact holds as no lamp is on; on(a) went off as it was on
+    dark = next(lk for lk in plan.causal_links if str(lk.fact) == "dark()")
+    assert not dark.condition and {str(f) for f in dark.condition_not} == {"on(a)", "on(b)", "on(c)"}
+    off = next(lk for lk in plan.causal_links if lk.producer == 0 and str(lk.fact) == "on(a)" and lk.negated)
+    assert [str(f) for f in off.condition] == ["on(a)"]
+    assert "produces dark() (as not on(a), not on(b), not on(c)) used by step 1 fix(c)" in str(explain_step(plan, 0))
+    assert "dark() (as not on(a)" in str(explain_order(plan, 0, 1))
+    # a plain effect's link has no condition
+    fixed = next(lk for lk in plan.causal_links if str(lk.fact) == "broken(c)" and lk.consumer == GOAL)
+    assert not fixed.condition and not fixed.condition_not and fixed.produced == "not broken(c)"

@@ -35,7 +35,8 @@ SWITCHES = """(define (domain switches)
                  (increase (total-cost) (effort ?s))))
   (:action walk :parameters (?r - robot ?a ?b - (either switch lamp))
     :precondition (and (at ?r ?a) (forall (?l - lamp) (imply (on ?l) (not (= ?l ?b)))))
-    :effect (and (not (at ?r ?a)) (at ?r ?b) (increase (total-cost) 1))))"""
+    :effect (and (not (at ?r ?a)) (at ?r ?b) (increase (total-cost) 1)))
+  (:action smash :parameters (?l - lamp) :precondition (on ?l) :effect (and (broken ?l) (increase (total-cost) 9))))"""
 SWITCHES_PROBLEM = """(define (problem lights) (:domain switches)
   (:objects s1 - switch l1 l2 - lamp r - robot)
   (:init (linked s1 l1) (linked master l2) (broken l2) (at r l2) (= (effort s1) 2) (= (effort master) 5)
@@ -122,6 +123,26 @@ def test_ipc_adl_problems_through_the_hcg(domain, problem, tmp_path, validate_bi
     checked = subprocess.run([str(validate_bin), str(domain_file), str(problem_file), str(plan_file)],
                              capture_output=True, text=True, timeout=60)
     assert "Plan valid" in checked.stdout, checked.stdout + checked.stderr
+
+
+def test_explanations_through_the_hcg_name_the_condition_that_fired():
+    """A plan from the HCG's model: the link from a conditional effect carries its condition, the
+    link from a derived fact the body of the axiom behind it."""
+    from logos_sophia.planning import GOAL, explain_step
+
+    model, goal, change = imported(SWITCHES, SWITCHES_PROBLEM)
+    plan = solve(read_back(model, change), goal, quality="optimal").plan
+    flip = plan.steps[1]
+    assert flip.signature == "flip(s1, r)" and "on(l1)" in {str(f) for f in flip.causes}
+    # the disjunctive goal holds as lit() does, and lit() as lamp l1 is on and not broken
+    reached = next(lk for lk in plan.causal_links if lk.producer == 1 and lk.consumer == GOAL)
+    assert [str(f) for f in reached.condition] == ["lit()"] and not reached.condition_not
+    lit = next(b for b in flip.because if str(b.fact) == "lit()")
+    assert lit.derived and [str(f) for f in lit.requires] == ["on(l1)"] and [str(f) for f in lit.requires_not] == ["broken(l1)"]
+    fired = next(b for b in flip.because if str(b.fact) == "on(l1)")
+    # (linked is static: static facts are left out of the links)
+    assert not fired.requires and [str(f) for f in fired.requires_not] == ["broken(l1)"]
+    assert "(as " in str(explain_step(plan, 1))
 
 
 def test_a_malformed_adl_domain_is_refused_before_any_record():

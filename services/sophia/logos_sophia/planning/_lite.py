@@ -114,12 +114,13 @@ class Entity(_Record):
 
 class DomainModel(_Record):
     """``DomainModel``'s fields plus ``axioms`` (``AxiomRule`` s), ``derived`` (their predicates),
+    ``hidden`` (the derived predicates the compilation made for quantified or disjunctive formulas),
     ``values`` (cost functions of the problem's init) and ``general_cost`` (the domain has costs)."""
 
-    __slots__ = ("name", "types", "predicates", "schemas", "entities", "facts", "axioms", "derived", "values",
-                 "general_cost")
+    __slots__ = ("name", "types", "predicates", "schemas", "entities", "facts", "axioms", "derived", "hidden",
+                 "values", "general_cost")
     _defaults = {"types": (), "predicates": (), "schemas": (), "entities": (), "facts": (), "axioms": (),
-                 "derived": frozenset(), "values": {}, "general_cost": False}
+                 "derived": frozenset(), "hidden": frozenset(), "values": {}, "general_cost": False}
 
 
 class Goal(_Record):

@@ -134,6 +134,7 @@ class _Compiler:
             if name not in self.predicates:
                 raise PddlError(f"derived predicate {name!r} is not declared in :predicates")
         self.axioms: list = []
+        self.hidden: set[str] = set()
 
     # ---- types ----
     def model_type(self, t: str | tuple[str, ...]) -> tuple[str, str | None]:
@@ -226,6 +227,7 @@ class _Compiler:
             pred = f"{tag}_{self.fresh}_"
         self.predicates[pred] = tuple(t for _, t in free)
         self.derived.add(pred)
+        self.hidden.add(pred)
         self.add_axiom(pred, free, c, env)
         return ("lit", pred, tuple(v for v, _ in free), True)
 
@@ -414,6 +416,7 @@ class _Compiler:
                 head += "_"
             self.predicates[head] = ()
             self.derived.add(head)
+            self.hidden.add(head)
             self.add_axiom(head, [], goal_tree, {})
             goal_pos, goal_neg = (Fact(head, ()),), ()
         if self.axioms:
@@ -444,7 +447,8 @@ class _Compiler:
         )
         if self.lite:
             model = t.DomainModel(**common, axioms=tuple(self.axioms), derived=frozenset(self.derived),
-                                  values=dict(self.problem.values), general_cost=general_cost)
+                                  hidden=frozenset(self.hidden), values=dict(self.problem.values),
+                                  general_cost=general_cost)
         else:
             model = t.DomainModel(**common)
         goal = t.Goal(tuple(dict.fromkeys(goal_pos)), tuple(dict.fromkeys(goal_neg)))

@@ -86,21 +86,30 @@ PlanResult = PlanFound | Unsolvable | LimitReached
 
 
 def causal_links(steps: Sequence[PlanStep], init: Iterable[Fact], goal: Goal) -> list[CausalLink]:
-    """Links from the last producer of each precondition/goal fact; raises ValueError if the
+    """Links from the last producer of each precondition/goal fact, each with the condition under
+    which its producer made the fact hold (the producer's ``because``); raises ValueError if the
     sequence is not executable."""
     state = set(init)
     last_true: dict[Fact, int] = {f: INIT for f in state}
     last_false: dict[Fact, int] = {}
+    why = [{(b.fact, b.negated): b for b in st.because} for st in steps]
     links: list[CausalLink] = []
+
+    def link(producer: int, f: Fact, consumer: int, negated: bool = False) -> CausalLink:
+        because = why[producer].get((f, negated)) if producer >= 0 else None
+        if because is None:
+            return CausalLink(producer, f, consumer, negated)
+        return CausalLink(producer, f, consumer, negated, because.requires, because.requires_not)
+
     for j, st in enumerate(steps):
         for f in dict.fromkeys(st.requires):
             if f not in state:
                 raise ValueError(f"step {j} {st.signature}: precondition {f} does not hold")
-            links.append(CausalLink(last_true[f], f, j))
+            links.append(link(last_true[f], f, j))
         for f in dict.fromkeys(st.requires_not):
             if f in state:
                 raise ValueError(f"step {j} {st.signature}: {f} holds but must not")
-            links.append(CausalLink(last_false.get(f, INIT), f, j, True))
+            links.append(link(last_false.get(f, INIT), f, j, True))
         causes = set(st.causes)
         for f in st.deletes:
             if f not in causes:
@@ -112,11 +121,11 @@ def causal_links(steps: Sequence[PlanStep], init: Iterable[Fact], goal: Goal) ->
     for f in dict.fromkeys(goal.facts):
         if f not in state:
             raise ValueError(f"goal fact {f} does not hold at the end")
-        links.append(CausalLink(last_true[f], f, GOAL))
+        links.append(link(last_true[f], f, GOAL))
     for f in dict.fromkeys(goal.facts_not):
         if f in state:
             raise ValueError(f"goal fact not {f} does not hold at the end")
-        links.append(CausalLink(last_false.get(f, INIT), f, GOAL, True))
+        links.append(link(last_false.get(f, INIT), f, GOAL, True))
     return links
 
 

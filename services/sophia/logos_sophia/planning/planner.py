@@ -7,6 +7,7 @@ from collections.abc import Iterable
 
 from logos_shared.domain import DomainModel, Goal
 from logos_shared.facts import Fact
+from logos_shared.plans import Because
 
 from logos_sophia.planning.errors import PddlError, PlanningModelError
 from logos_sophia.planning.grounding import GroundingFailure, GroundingInterrupted, Task, ground
@@ -172,7 +173,7 @@ def _solve_compiled(model, lite_goal, t0: float, deadline: float | None, node_li
     ops = shorten(task, outcome.plan)
     if quality == "anytime":
         ops = improve(task, ops, deadline=deadline, memory_limit=memory_limit)
-    steps, init, goal = _task_steps(task, ops)
+    steps, init, goal = _task_steps(task, ops, model.hidden)
     plan = build_plan(steps, init, goal)
     return PlanFound(plan, _stats(task, outcome, t0, t1, time.perf_counter()))
 
@@ -195,30 +196,70 @@ def _search(task: Task, quality: str, deadline: float | None, node_limit: int | 
                          unit_costs=unit_costs)
 
 
-def _task_steps(task: Task, ops: list[int]) -> tuple[list[PlanStep], list[Fact], Goal]:
-    """Plan steps of a grounded task's plan, with the effects that fired (see ``solve_pddl``)."""
+def _task_steps(task: Task, ops: list[int], hidden: frozenset[str]) -> tuple[list[PlanStep], list[Fact], Goal]:
+    """Plan steps of a grounded task's plan, with the effects that fired and why (see ``solve_pddl``);
+    ``hidden`` names the derived predicates the compilation made, explained by their own supports."""
     facts = [Fact(f.predicate, f.args) for f, _ in task.facts]
     positive = [p for _, p in task.facts]
+    not_of = {nf: f for f, nf in (task.neg_of or {}).items()}
+    rules: dict[int, list[tuple[int, ...]]] = {}
+    for stratum, _, _ in (task.axioms.strata if task.axioms is not None else ()):
+        for head, body in stratum:
+            rules.setdefault(head, []).append(body)
 
     def split(ids) -> tuple[tuple[Fact, ...], tuple[Fact, ...]]:
         pos = tuple(sorted(facts[i] for i in ids if positive[i]))
         neg = tuple(sorted(facts[i] for i in ids if not positive[i]))
         return pos, neg
 
+    def support(ids, state, depth: int = 0) -> set[int]:
+        """The literals (fact ids, "not" ids for false facts) behind ``ids`` in ``state``, with the
+        compiled derived facts among them replaced by what made them hold or fail."""
+        out: set[int] = set()
+        for i in ids:
+            base = i if positive[i] else not_of.get(i, i)
+            if facts[base].predicate not in hidden or depth > 8:
+                out.add(i)
+            elif positive[i]:  # a compiled fact that holds: the body of a rule that derives it
+                body = next((b for b in rules.get(i, ()) if all(x in state for x in b)), ())
+                out |= support(body, state, depth + 1)
+            else:  # it fails: in each of its rules, a literal that does not hold
+                for body in rules.get(base, ()):
+                    x = next((x for x in body if x not in state), None)
+                    if x is not None:
+                        opposite = (task.neg_of or {}).get(x) if positive[x] else not_of.get(x)
+                        out |= support((opposite,), state, depth + 1) if opposite is not None else set()
+        return out
+
     steps = []
     state = task.init
     for k, o in enumerate(ops):
         cond = set(task.pre[o])
-        for c, _, _ in (task.cond[o] if task.cond is not None else ()):
-            if c <= state:
-                cond |= c
+        fired = [(c, a, d) for c, a, d in (task.cond[o] if task.cond is not None else ()) if c <= state]
+        for c, _, _ in fired:
+            cond |= c
         nxt = task.successor(state, o)
+        because = {}
+        for c, a, d in fired:
+            requires, requires_not = split(support(c, state))
+            for i in a & nxt - state:
+                if positive[i]:
+                    because[(facts[i], False)] = Because(facts[i], False, requires, requires_not)
+            for i in d & state - nxt:
+                if positive[i]:
+                    because[(facts[i], True)] = Because(facts[i], True, requires, requires_not)
+        for i in nxt - state:
+            if positive[i] and i in task.derived:
+                body = next((b for b in rules.get(i, ()) if all(x in nxt for x in b)), ())
+                requires, requires_not = split(support(body, nxt))
+                because[(facts[i], False)] = Because(facts[i], False, requires, requires_not, derived=True)
         requires, requires_not = split(cond)
         steps.append(PlanStep(
             index=k, schema=task.names[o], args=task.args[o], cost=float(task.costs[o]),
             requires=requires, requires_not=requires_not,
             causes=tuple(sorted(facts[i] for i in nxt - state if positive[i])),
             deletes=tuple(sorted(facts[i] for i in state - nxt if positive[i])),
+            because=tuple(because[key] for key in sorted(because)),
         ))
         state = nxt
     init = [facts[i] for i in task.init if positive[i]]
