@@ -28,10 +28,11 @@ from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
-from logos_shared.world import SceneSpec
+from logos_shared.world import SceneSpec, Step
 from logos_talos.scenarios import default_scene
 from logos_talos.placement import placement_problems
 from logos_talos.scene_from_graph import graph_scene
+from logos_talos.sensing import body_poses
 from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World
 
@@ -87,6 +88,7 @@ class TalosNode(Node):
             "blocks": ",".join(b.name for b in scene.blocks),
             "bins": ",".join(b.name for b in scene.bins),
             "obstacles": ",".join(o.name for o in scene.obstacles),
+            "bodies": ",".join(b.name for b in scene.bodies),
             "recording": str(recorder.path) if recorder is not None else ("on" if self._record else "off"),
         }
 
@@ -137,7 +139,7 @@ class TalosNode(Node):
         with self._lock:
             self._up()
             recorder = self._recording()
-            outcome = self.world.execute(req.step, recorder=recorder)
+            outcome = self.world.execute(req.step, recorder=recorder, tick=self._frames(req.step))
             armed = self._armed
             if armed is not None and armed.after.matches(req.step):
                 self._armed = None
@@ -147,6 +149,19 @@ class TalosNode(Node):
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
                 state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
         return msg.Executed(outcome=outcome)
+
+    def _frames(self, step: Step):
+        """A per-control-period callback that publishes the moving world on ``world/frames``."""
+        layout, period, last = self.world.layout, 1.0 / msg.FRAME_RATE, [float("-inf")]
+
+        def tick(data) -> None:
+            if data.time - last[0] >= period - 1e-9:
+                last[0] = float(data.time)
+                self.bus.publish(msg.WORLD_FRAMES, msg.WorldFrame(
+                    time=last[0], poses=body_poses(layout, data), gripper_opening=layout.opening(data),
+                    tool_position=tuple(float(v) for v in layout.tool(data)), step=step))
+
+        return tick
 
     def _fire(self, armed: msg.Disturb, outcome, recorder):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
@@ -225,8 +240,9 @@ class TalosNode(Node):
             self._close_recording()
             self.world = world
             state = world.observe()
-        log.info("loaded a scene of %d blocks, %d bins, %d obstacles%s", len(scene.blocks), len(scene.bins),
-                 len(scene.obstacles), f"; left out: {'; '.join(ignored)}" if ignored else "")
+        log.info("loaded a %s scene of %d blocks, %d bins, %d obstacles, %d domain bodies%s", scene.domain,
+                 len(scene.blocks), len(scene.bins), len(scene.obstacles), len(scene.bodies),
+                 f"; left out: {'; '.join(ignored)}" if ignored else "")
         return msg.Observation(state=state, scene=world.scene, ignored=ignored)
 
     def _scene_from_hcg(self) -> tuple[SceneSpec, tuple[str, ...]]:
@@ -257,10 +273,11 @@ class TalosNode(Node):
         """What keeps the domain's default scene from being built, each naming its file and body."""
         source = req.scene_source or "the domain's scene"
         try:
-            scene = graph_scene(req.scene_nodes, req.scene_rels).scene
+            scene, ignored = graph_scene(req.scene_nodes, req.scene_rels, domain=req.domain)
         except BadRequest as exc:
             return [f"{source}: {exc.message}"]
-        return [f"{source}: {problem}" for problem in placement_problems(scene)]
+        unbuilt = [f"{source}: entity {line} (no body kind in logos_talos.skills.{req.domain})" for line in ignored]
+        return unbuilt + [f"{source}: {problem}" for problem in placement_problems(scene)]
 
     def _push(self, req: msg.Push) -> msg.Observation:
         with self._lock:
