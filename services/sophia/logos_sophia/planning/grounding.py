@@ -743,15 +743,21 @@ class AxiomEvaluator:
     and ``nots`` pairs each derived fact of the stratum with its "not" fact (for the strata above).
     """
 
-    __slots__ = ("strata",)
+    __slots__ = ("strata", "sizes", "facts")
 
     def __init__(self, strata: list[tuple[list[tuple[int, tuple[int, ...]]], dict[int, list[int]], list]]) -> None:
         self.strata = strata
+        self.sizes = [[len(body) for _, body in rules] for rules, _, _ in strata]
+        # the facts any body of a stratum tests: only those are counted against its rules
+        self.facts = [frozenset(rules_of) for _, rules_of, _ in strata]
 
     def closure(self, base: frozenset[int]) -> frozenset[int]:
         cur = set(base)
-        for rules, rules_of, nots in self.strata:
-            unsat = [sum(1 for f in body if f not in cur) for _, body in rules]
+        for (rules, rules_of, nots), sizes, tested in zip(self.strata, self.sizes, self.facts):
+            unsat = sizes.copy()
+            for f in tested.intersection(cur):
+                for i in rules_of[f]:
+                    unsat[i] -= 1
             queue = []
             for i, (head, _) in enumerate(rules):
                 if not unsat[i] and head not in cur:
