@@ -743,32 +743,39 @@ class AxiomEvaluator:
     and ``nots`` pairs each derived fact of the stratum with its "not" fact (for the strata above).
     """
 
-    __slots__ = ("strata", "sizes", "facts")
+    __slots__ = ("strata", "plans")
 
     def __init__(self, strata: list[tuple[list[tuple[int, tuple[int, ...]]], dict[int, list[int]], list]]) -> None:
         self.strata = strata
-        self.sizes = [[len(body) for _, body in rules] for rules, _, _ in strata]
-        # the facts any body of a stratum tests: only those are counted against its rules
-        self.facts = [frozenset(rules_of) for _, rules_of, _ in strata]
+        # per stratum: the rules' heads, their body sizes, the rules with an empty body, and the
+        # facts some body tests (only those are counted against the rules)
+        self.plans = [([h for h, _ in rules], [len(b) for _, b in rules], [i for i, (_, b) in enumerate(rules) if not b],
+                       frozenset(rules_of), rules_of, nots) for rules, rules_of, nots in strata]
 
     def closure(self, base: frozenset[int]) -> frozenset[int]:
         cur = set(base)
-        for (rules, rules_of, nots), sizes, tested in zip(self.strata, self.sizes, self.facts):
+        for heads, sizes, empty, tested, rules_of, nots in self.plans:
             unsat = sizes.copy()
+            ready = list(empty)
             for f in tested.intersection(cur):
                 for i in rules_of[f]:
-                    unsat[i] -= 1
+                    c = unsat[i] - 1
+                    unsat[i] = c
+                    if not c:
+                        ready.append(i)
             queue = []
-            for i, (head, _) in enumerate(rules):
-                if not unsat[i] and head not in cur:
+            for i in ready:
+                head = heads[i]
+                if head not in cur:
                     cur.add(head)
                     queue.append(head)
             while queue:
                 f = queue.pop()
                 for i in rules_of.get(f, ()):
-                    unsat[i] -= 1
-                    if not unsat[i]:
-                        head = rules[i][0]
+                    c = unsat[i] - 1
+                    unsat[i] = c
+                    if not c:
+                        head = heads[i]
                         if head not in cur:
                             cur.add(head)
                             queue.append(head)
