@@ -32,12 +32,14 @@ from logos_shared.domain import (
     TypeDef,
 )
 from logos_shared.facts import Fact
+from logos_shared.records import WORLD
+from logos_shared.records.schemas import WORLD_TYPE
 
 from logos_sophia.planning.errors import PddlError, PddlUnsupported
 from logos_sophia.planning.normalize import GOAL_PREDICATE, compile_model
 from logos_sophia.planning.pddl import ROOT_TYPE, PddlAction, PddlDerived, PddlDomain, PddlProblem, has_action_costs
 
-HIDDEN = frozenset({"_world", "_World"})
+HIDDEN = frozenset({WORLD, WORLD_TYPE})
 """What the HCG adds to an imported scope (the entity owning facts without arguments, and its type)."""
 
 
