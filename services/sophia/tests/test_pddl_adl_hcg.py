@@ -1,17 +1,15 @@
 """ADL through the HCG: every construct as graph records that conform to the shapes, read back as the
-same model, planned exactly as the PDDL read directly (plans checked by VAL); malformed graphs are
-refused by the shapes."""
+same model, planned exactly as the PDDL read directly (plans checked by VAL), with explanations that
+name the conditions that fired. (The shapes' known-bad graphs: services/validator/tests.)"""
 
 from __future__ import annotations
 
 import subprocess
 from pathlib import Path
 
-import msgspec
 import pytest
 
 from logos_shared.domain import And, Exists, Forall, Imply, Or
-from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.records import domain_model
 from logos_sophia import pddl_import
 from logos_sophia.planning import PddlError, PlanFound, adl, pddl, solve, solve_pddl
@@ -149,99 +147,3 @@ def test_a_malformed_adl_domain_is_refused_before_any_record():
     bad = SWITCHES.replace("(:derived (lit)", "(:derived (glowing)")
     with pytest.raises(PddlError, match="glowing"):
         adl.hcg_model(pddl.parse_domain(bad), pddl.parse_problem(SWITCHES_PROBLEM))
-
-
-# ------------------------------------------------------------------------------------- known-bad graphs
-@pytest.fixture(scope="module")
-def switches():
-    model, goal, change = imported(SWITCHES, SWITCHES_PROBLEM)
-    return change
-
-
-def _violations(change: GraphChange, shape: str) -> list:
-    report = ShapeValidator().validate(change)
-    return [v for v in report.violations if v.shape == shape]
-
-
-def _replace_node(change: GraphChange, pick, **properties) -> tuple[GraphChange, NodeRecord]:
-    node = next(n for n in change.upsert_nodes if pick(n))
-    new = NodeRecord(node.uuid, node.labels, {**node.properties, **properties})
-    nodes = tuple(new if n is node else n for n in change.upsert_nodes)
-    return msgspec.structs.replace(change, upsert_nodes=nodes), node
-
-
-def _formula(connective):
-    return lambda n: "Formula" in n.labels and n.properties.get("connective") == connective
-
-
-def _drop_rels(change: GraphChange, pick) -> GraphChange:
-    return msgspec.structs.replace(change, upsert_rels=tuple(r for r in change.upsert_rels if not pick(r)))
-
-
-def test_a_formula_with_an_unknown_connective_is_refused(switches):
-    change, node = _replace_node(switches, _formula("or"), connective="xor")
-    assert any(v.focus_node == node.uuid for v in _violations(change, "FormulaShape"))
-
-
-def test_operands_must_fit_the_connective(switches):
-    imply = next(n for n in switches.upsert_nodes if _formula("imply")(n))
-    change = _drop_rels(switches, lambda r: r.type == "THEN" and r.start == imply.uuid)
-    assert any(v.focus_node == imply.uuid for v in _violations(change, "FormulaShape"))
-    negation = next(n for n in switches.upsert_nodes if _formula("not")(n))
-    extra = next(r.end for r in switches.upsert_rels if r.type == "OPERAND" and r.start != negation.uuid)
-    change = msgspec.structs.replace(switches, upsert_rels=switches.upsert_rels + (
-        RelRecord("OPERAND", negation.uuid, extra, {"position": 1}),))
-    assert any(v.focus_node == negation.uuid for v in _violations(change, "FormulaShape"))
-    exists = next(n for n in switches.upsert_nodes if _formula("exists")(n))
-    bound = [r.end for r in switches.upsert_rels if r.type == "BINDS" and r.start == exists.uuid]
-    change = msgspec.structs.replace(
-        _drop_rels(switches, lambda r: r.type == "BINDS" and r.start == exists.uuid),
-        upsert_nodes=tuple(n for n in switches.upsert_nodes if n.uuid not in bound))
-    change = _drop_rels(change, lambda r: r.start in bound)
-    assert any(v.focus_node == exists.uuid for v in _violations(change, "FormulaShape"))
-
-
-def test_an_unbound_variable_in_a_formula_is_refused(switches):
-    change, node = _replace_node(switches, _formula("eq"), args=["?nobody", "master"])
-    hits = _violations(change, "FormulaVariableShape")
-    assert hits and any(v.value == "?nobody" for v in hits)
-
-
-def test_an_unbound_variable_in_a_conditional_effect_is_refused(switches):
-    effect = next(n for n in switches.upsert_nodes if "ConditionalEffect" in n.labels)
-    bound = [r.end for r in switches.upsert_rels if r.type == "BINDS" and r.start == effect.uuid]
-    change = msgspec.structs.replace(
-        _drop_rels(switches, lambda r: r.start in bound or (r.type == "BINDS" and r.start == effect.uuid)),
-        upsert_nodes=tuple(n for n in switches.upsert_nodes if n.uuid not in bound))
-    assert any(v.value == "?l" for v in _violations(change, "EffectVariableShape") + _violations(
-        change, "FormulaVariableShape"))
-
-
-def test_an_orphan_conditional_effect_and_formula_are_refused(switches):
-    change = _drop_rels(switches, lambda r: r.type in ("HAS_EFFECT", "PRECONDITION"))
-    assert _violations(change, "ConditionalEffectShape")
-    assert _violations(change, "FormulaShape")
-
-
-def test_an_axiom_needs_its_head_and_condition(switches):
-    axiom = next(n for n in switches.upsert_nodes if "Axiom" in n.labels)
-    change = _drop_rels(switches, lambda r: r.start == axiom.uuid and r.type in ("DERIVES", "WHEN"))
-    paths = {v.path for v in _violations(change, "AxiomShape") if v.focus_node == axiom.uuid}
-    assert paths == {"DERIVES", "WHEN"}
-
-
-def test_a_function_value_needs_a_number(switches):
-    change, node = _replace_node(switches, lambda n: "FunctionValue" in n.labels, value="five")
-    assert any(v.focus_node == node.uuid and v.path == "value" for v in _violations(change, "FunctionValueShape"))
-
-
-def test_an_either_parameter_is_a_of_each_type_and_bound_once(switches):
-    walk = next(n for n in switches.upsert_nodes if "ProcessSchema" in n.labels and n.properties["name"] == "walk")
-    params = {r.end for r in switches.upsert_rels if r.type == "HAS_PARAMETER" and r.start == walk.uuid}
-    types = [r for r in switches.upsert_rels if r.type == "IS_A" and r.start in params]
-    assert len(types) == 5  # ?r, and ?a, ?b each IS_A lamp and switch
-    some_param = next(iter(params))
-    formula = next(n for n in switches.upsert_nodes if _formula("forall")(n))
-    change = msgspec.structs.replace(switches, upsert_rels=switches.upsert_rels + (
-        RelRecord("BINDS", formula.uuid, some_param),))
-    assert any(v.focus_node == some_param for v in _violations(change, "ParameterShape"))
