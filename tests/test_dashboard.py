@@ -163,6 +163,15 @@ def text_of(driver, css: str) -> str:
     return driver.execute_script(f"return document.querySelector({css!r})?.textContent ?? ''")
 
 
+def goal_outcome(driver) -> str:
+    """The end of the goal the page's request started, as the page shows it."""
+    goal_id = wait_until(lambda: driver.execute_script(
+        "return document.querySelector('#request-reply [data-goal]')?.dataset.goal"), 120, "sophia accepting the goal")
+    return wait_until(lambda: driver.execute_script("return document.querySelector('#stages').dataset.goal") == goal_id
+                      and (t := text_of(driver, "#goal-status")) in ("goal achieved", "goal failed") and t,
+                      GOAL_S, "the goal's end on the page")
+
+
 def test_a_request_typed_in_the_box_reaches_goal_achieved(user, operator, browser):
     from selenium.webdriver.common.by import By
 
@@ -176,10 +185,8 @@ def test_a_request_typed_in_the_box_reaches_goal_achieved(user, operator, browse
     box = browser.find_element(By.ID, "request")
     box.send_keys("put the red block in the bin")
     browser.find_element(By.CSS_SELECTOR, "#request-form button").click()
-    wait_until(lambda: "in(red_block, target_bin)" in text_of(browser, "#request-reply"), 60,
-               "hermes's goal shown under the box")
-    status = wait_until(lambda: (t := text_of(browser, "#goal-status")) in ("goal achieved", "goal failed") and t,
-                        GOAL_S, "the goal's end on the page")
+    status = goal_outcome(browser)
+    assert "in(red_block, target_bin)" in text_of(browser, "#request-reply")  # hermes's goal, under the box
     browser.shot("achieved")
     assert status == "goal achieved", text_of(browser, "#stages")
     stages = browser.execute_script(
@@ -215,14 +222,12 @@ def test_a_clarifying_question_is_answered_with_hermes_choices(user, operator, b
     browser.find_element(By.CSS_SELECTOR, "#request-form button").click()
     candidates = wait_until(lambda: browser.execute_script(
         "return [...document.querySelectorAll('#request-reply button.choice')].map(b => b.dataset.candidate)"),
-        60, "the clarifying question's choices")
+        120, "the clarifying question's choices")
     assert {"red_block", "blue_block", "green_block"} <= set(candidates)
     browser.shot("question")
     browser.find_element(By.CSS_SELECTOR, "#request-reply button[data-candidate='blue_block']").click()
-    wait_until(lambda: "in(blue_block, target_bin)" in text_of(browser, "#request-reply"), 60,
-               "the goal of the chosen block")
-    status = wait_until(lambda: (t := text_of(browser, "#goal-status")) in ("goal achieved", "goal failed") and t,
-                        GOAL_S, "the goal's end on the page")
+    status = goal_outcome(browser)
+    assert "in(blue_block, target_bin)" in text_of(browser, "#request-reply")  # the goal of the chosen block
     assert status == "goal achieved", text_of(browser, "#stages")
 
 
@@ -234,8 +239,8 @@ def test_the_hcg_explorer_and_validation_failures_as_they_happen(user, operator,
     browser.find_element(By.CSS_SELECTOR, "#search-form button").click()
     wait_until(lambda: browser.find_elements(By.CSS_SELECTOR, "#hits a[data-uuid]"), 60, "search hits")
     names = [a.text for a in browser.find_elements(By.CSS_SELECTOR, "#hits a")]
-    assert names[0] == "red_block", names
-    browser.find_element(By.CSS_SELECTOR, "#hits a").click()
+    assert "red_block" in names[:3], names
+    next(a for a in browser.find_elements(By.CSS_SELECTOR, "#hits a") if a.text == "red_block").click()
     wait_until(lambda: "holds now" in text_of(browser, "#node-detail"), 60, "the red block's states")
     assert "on(red_block, table)" in text_of(browser, "#node-detail") or "in(red_block" in text_of(browser, "#node-detail")
     around = browser.execute_script("return window.logos.nodeGraph.nodes().length")

@@ -22,11 +22,10 @@ async function api(body) {
 
 // ---------------------------------------------------------------------------- goal and stages
 const FINAL = { achieved: "goal achieved", failed: "goal failed", rehearsed: "plan rehearsed" };
-const stepStatus = {};
+const stepStatus = {};  // by plan id, by step: what its stages said last
 
 function showGoal(goal) {
   $("stages").replaceChildren();
-  for (const key of Object.keys(stepStatus)) delete stepStatus[key];
   $("goal-status").textContent = "working";
   $("goal-status").className = "status";
   for (const stage of goal.stages) showStage(stage);
@@ -47,8 +46,8 @@ function showStage(p) {
     status.className = `status ${p.stage}`;
   }
   $("goal-summary").textContent = p.stage === "received" ? p.message : $("goal-summary").textContent;
-  if (p.step !== null && p.step !== undefined && p.plan_id === currentPlan) {
-    stepStatus[p.step] = p.stage === "executed" ? (p.failure ? "failed" : "done") : p.stage;
+  if (p.step !== null && p.step !== undefined && p.plan_id) {
+    (stepStatus[p.plan_id] ||= {})[p.step] = p.stage === "executed" ? (p.failure ? "failed" : "done") : p.stage;
     paintSteps();
   }
 }
@@ -122,7 +121,7 @@ function layered(graph) {
 function paintSteps() {
   planGraph.nodes(".step").forEach((n) => {
     n.removeClass("executing done failed");
-    const status = stepStatus[n.data("step")];
+    const status = (stepStatus[currentPlan] || {})[n.data("step")];
     if (status) n.addClass(status);
   });
 }
@@ -160,7 +159,7 @@ async function send(confirmed = false) {
   const box = $("request-reply");
   switch (reply.type) {
     case "goal_started":
-      box.replaceChildren(el("p", {}, "goal ", el("code", {}, reply.parsed.text),
+      box.replaceChildren(el("p", { "data-goal": reply.goal_id }, "goal ", el("code", {}, reply.parsed.text),
         reply.queue_position ? ` (queued behind ${reply.queue_position})` : ""));
       break;
     case "needs_confirmation": {
