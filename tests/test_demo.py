@@ -524,12 +524,18 @@ def test_why_not_what_if_and_instead_against_the_planner(running, stack_config):
 
     planned = logos(running, "plan", "--formal", "arm_at(gripper, green_block)")
     assert planned.returncode == 0, planned.stdout + planned.stderr
-    plan_id = json.loads(logos(running, "--json", "plans").stdout)["plans"][0]["uuid"]
-    other = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", "go to the blue block").stdout)
-    assert other["answers"][0]["verdict"] == "costlier" and "blue_block" in other["answers"][0]["alternative"]
+    newest = json.loads(logos(running, "--json", "plans").stdout)["plans"][0]
+    plan_id = newest["uuid"]
+    steps = json.loads(logos(running, "--json", "why", plan_id).stdout)["plan"]["steps"]
+    # a block the plan never goes to (a rehearsal in an earlier scene may have sent it round another)
+    elsewhere = next(b for b in ("blue", "red") if not any(f"{b}_block" in s["args"] for s in steps))
+    last = str(len(steps) - 1)  # the step that reaches the green block: going elsewhere there costs one more
+    other = json.loads(logos(running, "--json", "why", plan_id, last, "--instead", f"go to the {elsewhere} block").stdout)
+    assert other["answers"][0]["verdict"] == "costlier", other["answers"][0]
+    assert f"{elsewhere}_block" in other["answers"][0]["alternative"]
     assert any("does not" in s for s in other["sentences"])  # it loses the link to the goal
     chosen = other["answers"][0]["chosen"]
-    same = json.loads(logos(running, "--json", "why", plan_id, "0", "--instead", chosen).stdout)
+    same = json.loads(logos(running, "--json", "why", plan_id, last, "--instead", chosen).stdout)
     assert same["answers"][0]["verdict"] == "as_good"
     bad = logos(running, "why", plan_id, "0", "--instead", "Grasp(gripper, nosuch, table)")
     assert bad.returncode == 1 and "no entity 'nosuch'" in bad.stderr and "Traceback" not in bad.stderr

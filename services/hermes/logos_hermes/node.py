@@ -60,8 +60,8 @@ class HermesNode(Node):
 
     def _fetch_world(self) -> World:
         try:
-            entities = self.bus.call(hmsg.GET_ENTITIES, hmsg.GetEntities(), timeout=5.0)
-            model = self.bus.call(hmsg.GET_DOMAIN_MODEL, hmsg.GetDomainModel(), timeout=10.0)
+            entities = self.bus.call(hmsg.GET_ENTITIES, hmsg.GetEntities(), timeout=10.0)
+            model = self.bus.call(hmsg.GET_DOMAIN_MODEL, hmsg.GetDomainModel(), timeout=20.0)
             if self._concepts_stale:
                 self._fetch_concepts()
         except LogosError as exc:
