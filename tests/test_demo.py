@@ -496,7 +496,7 @@ def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(runnin
 
 def test_why_not_what_if_and_instead_against_the_planner(running, stack_config):
     """Each answer comes from sophia's planner over the live HCG, in English through hermes, citing uuids."""
-    stuck = logos(running, "--json", "why-not", "--formal", "in(red_block, target_bin); holding(gripper, red_block)")
+    stuck = logos(running, "--json", "why-not", "--formal", "on(red_block, blue_block); on(blue_block, red_block)")
     assert stuck.returncode == 0, stuck.stdout + stuck.stderr
     data = json.loads(stuck.stdout)
     assert data["answer"]["type"] == "no_plan_explanation" and len(data["answer"]["core"]) == 2
