@@ -8,12 +8,18 @@ their subclasses (a search for ``Process`` finds plan steps). A node with severa
 labels is found by its deepest one. The vector index is chosen per backend (`index_for`); a
 collection written with another layout is dropped and created anew, and the caller re-embeds from
 Neo4j (``created`` says so).
+
+On a Milvus server, searches go to the server's own index. On Milvus Lite, Milvus stays the system
+of record but searches are answered by an exact in-memory copy (`ExactIndex`), read from Milvus at
+start and changed after each write Milvus took: Lite walks every row in Python on each filtered
+search, so its search time grows with the collection (README, "Semantic search").
 """
 
 from __future__ import annotations
 
 import logging
 import re
+import time
 import shutil
 import tempfile
 import threading
@@ -24,6 +30,7 @@ from pathlib import Path
 
 from pymilvus import DataType, MilvusClient, MilvusException
 
+from logos_hcg_store.exact import Entry, ExactIndex
 from logos_hcg_store.store import BASE_LABEL
 from logos_shared.embedding import Embedder, node_text
 from logos_shared.errors import Unavailable
@@ -72,12 +79,17 @@ def _literal(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
+def scope_name(scope: msg.SearchScope) -> str | None:
+    """The `scope` field of the nodes a search scope keeps (None: every scope)."""
+    if isinstance(scope, msg.AllScopes):
+        return None
+    return scope.name if isinstance(scope, msg.PddlScope) else ""
+
+
 def scope_filter(scope: msg.SearchScope) -> str:
     """The filter expression that keeps the nodes of one scope (empty: every scope)."""
-    if isinstance(scope, msg.AllScopes):
-        return ""
-    name = scope.name if isinstance(scope, msg.PddlScope) else ""
-    return f"scope == {_literal(name)}"
+    name = scope_name(scope)
+    return "" if name is None else f"scope == {_literal(name)}"
 
 
 def kind_filter(kinds: Iterable[str]) -> str:
@@ -186,6 +198,26 @@ class SemanticIndex:
             self.created = True
         self.client.load_collection(collection)
         self._flusher = None if self.server else _Flusher(self.client, collection)
+        self.exact = None if self.server else self._read_exact()
+        """On Milvus Lite: the in-memory copy that answers searches."""
+
+    def _read_exact(self) -> ExactIndex:
+        started = time.monotonic()
+        exact = ExactIndex(self.embedder.dimension)
+        iterator = self.client.query_iterator(self.collection, batch_size=5000, filter="",
+                                              output_fields=["uuid", "name", "scope", "kind", "labels", "embedding"])
+        try:
+            while batch := iterator.next():
+                exact.put([self._entry(row) for row in batch], [row["embedding"] for row in batch])
+        finally:
+            iterator.close()
+        log.info("semantic index: %d nodes read from Milvus Lite in %.1f s", len(exact), time.monotonic() - started)
+        return exact
+
+    @staticmethod
+    def _entry(row: dict) -> Entry:
+        return Entry(uuid=row["uuid"], name=row["name"], scope=row["scope"], kind=row["kind"],
+                     labels=tuple(row["labels"]))
 
     def _schema(self):
         schema = MilvusClient.create_schema(auto_id=False, enable_dynamic_field=False)
@@ -249,8 +281,11 @@ class SemanticIndex:
         if not rows:
             return 0
         vectors = self.embedder.embed([text for _, text in rows])
-        self.client.upsert(self.collection, [self._row(n, vec) for (n, _), vec in zip(rows, vectors)])
+        stored = [self._row(n, vec) for (n, _), vec in zip(rows, vectors)]
+        self.client.upsert(self.collection, stored)
         self._written()
+        if self.exact is not None:
+            self.exact.put([self._entry(row) for row in stored], vectors)
         return len(rows)
 
     def delete(self, uuids: Iterable[str]) -> None:
@@ -258,6 +293,8 @@ class SemanticIndex:
         if ids:
             self.client.delete(self.collection, ids=ids)
             self._written()
+            if self.exact is not None:
+                self.exact.remove(ids)
 
     def kinds(self, labels: Iterable[str]) -> set[str]:
         """The labels that are one of `labels` or a subclass of one."""
@@ -265,6 +302,8 @@ class SemanticIndex:
         return wanted | {l for l in self.ontology.labels if wanted & set(self.ontology.label_closure([l]))}
 
     def uuids(self) -> set[str]:
+        if self.exact is not None:
+            return self.exact.uuids()
         found: set[str] = set()
         iterator = self.client.query_iterator(self.collection, batch_size=1000, filter="", output_fields=["uuid"])
         try:
@@ -277,10 +316,16 @@ class SemanticIndex:
     def search(self, text: str, limit: int, labels: Iterable[str] = (),
                scope: msg.SearchScope = msg.WorldScope()) -> list[msg.SearchHit]:
         """The nearest nodes of `scope` with one of `labels` (any label when empty), best first."""
-        vector = self.embedder.embed([text])[0].tolist()
+        vector = self.embedder.embed([text])[0]
+        if self.exact is not None:
+            wanted = set(labels)
+            kind_filter(wanted)  # the same check of label names as on a server
+            found = self.exact.search(vector, limit, self.kinds(wanted) if wanted else None, scope_name(scope))
+            return [msg.SearchHit(uuid=e.uuid, name=e.name, labels=e.labels, scope=e.scope, score=round(score, 4))
+                    for score, e in found]
         expr = " and ".join(f for f in (scope_filter(scope), kind_filter(self.kinds(labels))) if f)
         hits = self.client.search(
-            self.collection, data=[vector], limit=limit, filter=expr,
+            self.collection, data=[vector.tolist()], limit=limit, filter=expr,
             output_fields=["uuid", "name", "labels", "scope"],
             search_params={"metric_type": "COSINE", "params": self.index.search},
         )[0]
