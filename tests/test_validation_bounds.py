@@ -19,20 +19,22 @@ from logos_apollo.supervisor import start_router, stop_pid
 from logos_shared.bus import Bus
 from logos_shared.config import load_config
 from logos_shared.errors import BadRequest, LogosError
-from logos_shared.graph import GraphChange, NodeRecord
+from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import validator
 from logos_shared.messages.base import health_endpoint
 from support.waiting import wait_until
 
-TIME_LIMIT_S = 20
-"""The validator's time bound here; the small commit's own timeout is well under it."""
-SMALL_COMMIT_TIMEOUT_S = 10
+TIME_LIMIT_S = 15
+"""The validator's time bound here: under what checking 20 000 nodes in a chain of IS_A takes (over half a
+minute on a loaded core), and over what a one-node commit takes on a loaded machine (a few seconds)."""
 
 
 def concepts(n: int, tag: str) -> GraphChange:
-    return GraphChange(upsert_nodes=tuple(NodeRecord(str(uuid_mod.uuid4()), ("Concept",), {"name": f"{tag}{i}"})
-                                          for i in range(n)))
+    """`n` new concepts, each a kind of the one before."""
+    nodes = tuple(NodeRecord(str(uuid_mod.uuid4()), ("Concept",), {"name": f"{tag}{i}"}) for i in range(n))
+    return GraphChange(upsert_nodes=nodes,
+                       upsert_rels=tuple(RelRecord("IS_A", nodes[i].uuid, nodes[i - 1].uuid) for i in range(1, n)))
 
 
 @pytest.fixture()
@@ -74,6 +76,7 @@ def test_a_change_past_the_time_bound_is_stopped_and_other_commits_go_through(co
     start, bus = private_bus
     start("logos_validator.node", "validator", LOGOS_VALIDATOR_TIME_LIMIT=str(TIME_LIMIT_S))
     start("logos_hcg_store.node", "hcg-store")
+    assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=concepts(2, "Warm")), timeout=120), hcg.Committed)
     before = _health(bus)
     assert before["idle"] == "2" and before["stopped_past_bounds"] == "0", before
 
@@ -92,8 +95,9 @@ def test_a_change_past_the_time_bound_is_stopped_and_other_commits_go_through(co
         wait_until(lambda: _health(bus)["idle"] == "1", 120, "the large change being validated",
                    abort=lambda: outcome and f"it ended first: {outcome}")
         small = concepts(1, "Small")
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=small), timeout=SMALL_COMMIT_TIMEOUT_S)
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=small), timeout=60)
         assert isinstance(reply, hcg.Committed), reply
+        assert not outcome, f"the small commit waited until the large one ended: {outcome}"
     finally:
         writer.join()
     error = outcome[0]
