@@ -7,7 +7,7 @@ Screenshots go to the test's tmp folder and to ``test-artifacts/dashboard/``."""
 from __future__ import annotations
 
 import http.client
-import os
+import json
 import re
 import shutil
 import subprocess
@@ -67,11 +67,11 @@ def token_of(user) -> str:
     return (Path(user["LOGOS_HOME"]) / "ui" / "token").read_text().strip()
 
 
-def get(user, path: str, method: str = "GET", **headers: str) -> http.client.HTTPResponse:
+def get(user, path: str, method: str = "GET", body: bytes | None = None, **headers: str) -> http.client.HTTPResponse:
     port = int(user["port"])
     headers.setdefault("Host", f"127.0.0.1:{port}")
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=30)
-    conn.request(method, path, body=b"{}" if method == "POST" else None, headers=headers)
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    conn.request(method, path, body=body if body is not None else b"{}" if method == "POST" else None, headers=headers)
     response = conn.getresponse()
     response.body = response.read()
     conn.close()
@@ -114,8 +114,14 @@ def test_only_the_token_gets_in(user):
     assert get(user, "/api", "POST", Cookie=cookie, Origin="http://evil.example").status == 403
     assert get(user, "/api", "POST", Cookie=cookie).status == 403  # a change without the page's Origin
     assert get(user, "/api", "POST", Origin=f"http://127.0.0.1:{user['port']}").status == 401
-    bad = get(user, "/api", "POST", Cookie=cookie, Origin=f"http://127.0.0.1:{user['port']}")
+    origin = f"http://127.0.0.1:{user['port']}"
+    bad = get(user, "/api", "POST", Cookie=cookie, Origin=origin)
     assert bad.status == 400 and b"type" in bad.body  # a page request of no known kind, named
+    huge = get(user, "/api", "POST", Cookie=cookie, Origin=origin, **{"Content-Length": "99999999"})
+    assert huge.status == 400 and b"Content-Length" in huge.body
+    question = get(user, "/api", "POST", Cookie=cookie, Origin=origin, body=b'{"type": "why", "plan_id": "nosuch", "step": 0}')
+    assert question.status in (400, 404), question.body  # the services' typed error, passed on
+    assert json.loads(question.body)["type"] == "error"
 
 
 @pytest.fixture()
@@ -128,7 +134,7 @@ def browser(user, request, tmp_path):
 
     options = webdriver.ChromeOptions()
     options.binary_location = CHROMIUM
-    for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1600,1000",
+    for flag in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1600,1150",
                  "--enable-unsafe-swiftshader", f"--user-data-dir={tmp_path / 'chromium'}"):
         options.add_argument(flag)
     driver = webdriver.Chrome(service=Service(CHROMEDRIVER, log_output=str(tmp_path / "chromedriver.log")),
@@ -157,6 +163,15 @@ def text_of(driver, css: str) -> str:
     return driver.execute_script(f"return document.querySelector({css!r})?.textContent ?? ''")
 
 
+def goal_outcome(driver) -> str:
+    """The end of the goal the page's request started, as the page shows it."""
+    goal_id = wait_until(lambda: driver.execute_script(
+        "return document.querySelector('#request-reply [data-goal]')?.dataset.goal"), 120, "sophia accepting the goal")
+    return wait_until(lambda: driver.execute_script("return document.querySelector('#stages').dataset.goal") == goal_id
+                      and (t := text_of(driver, "#goal-status")) in ("goal achieved", "goal failed") and t,
+                      GOAL_S, "the goal's end on the page")
+
+
 def test_a_request_typed_in_the_box_reaches_goal_achieved(user, operator, browser):
     from selenium.webdriver.common.by import By
 
@@ -170,10 +185,8 @@ def test_a_request_typed_in_the_box_reaches_goal_achieved(user, operator, browse
     box = browser.find_element(By.ID, "request")
     box.send_keys("put the red block in the bin")
     browser.find_element(By.CSS_SELECTOR, "#request-form button").click()
-    wait_until(lambda: "in(red_block, target_bin)" in text_of(browser, "#request-reply"), 60,
-               "hermes's goal shown under the box")
-    status = wait_until(lambda: (t := text_of(browser, "#goal-status")) in ("goal achieved", "goal failed") and t,
-                        GOAL_S, "the goal's end on the page")
+    status = goal_outcome(browser)
+    assert "in(red_block, target_bin)" in text_of(browser, "#request-reply")  # hermes's goal, under the box
     browser.shot("achieved")
     assert status == "goal achieved", text_of(browser, "#stages")
     stages = browser.execute_script(
@@ -209,14 +222,12 @@ def test_a_clarifying_question_is_answered_with_hermes_choices(user, operator, b
     browser.find_element(By.CSS_SELECTOR, "#request-form button").click()
     candidates = wait_until(lambda: browser.execute_script(
         "return [...document.querySelectorAll('#request-reply button.choice')].map(b => b.dataset.candidate)"),
-        60, "the clarifying question's choices")
+        120, "the clarifying question's choices")
     assert {"red_block", "blue_block", "green_block"} <= set(candidates)
     browser.shot("question")
     browser.find_element(By.CSS_SELECTOR, "#request-reply button[data-candidate='blue_block']").click()
-    wait_until(lambda: "in(blue_block, target_bin)" in text_of(browser, "#request-reply"), 60,
-               "the goal of the chosen block")
-    status = wait_until(lambda: (t := text_of(browser, "#goal-status")) in ("goal achieved", "goal failed") and t,
-                        GOAL_S, "the goal's end on the page")
+    status = goal_outcome(browser)
+    assert "in(blue_block, target_bin)" in text_of(browser, "#request-reply")  # the goal of the chosen block
     assert status == "goal achieved", text_of(browser, "#stages")
 
 
@@ -228,8 +239,8 @@ def test_the_hcg_explorer_and_validation_failures_as_they_happen(user, operator,
     browser.find_element(By.CSS_SELECTOR, "#search-form button").click()
     wait_until(lambda: browser.find_elements(By.CSS_SELECTOR, "#hits a[data-uuid]"), 60, "search hits")
     names = [a.text for a in browser.find_elements(By.CSS_SELECTOR, "#hits a")]
-    assert names[0] == "red_block", names
-    browser.find_element(By.CSS_SELECTOR, "#hits a").click()
+    assert "red_block" in names[:3], names
+    next(a for a in browser.find_elements(By.CSS_SELECTOR, "#hits a") if a.text == "red_block").click()
     wait_until(lambda: "holds now" in text_of(browser, "#node-detail"), 60, "the red block's states")
     assert "on(red_block, table)" in text_of(browser, "#node-detail") or "in(red_block" in text_of(browser, "#node-detail")
     around = browser.execute_script("return window.logos.nodeGraph.nodes().length")

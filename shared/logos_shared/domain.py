@@ -176,6 +176,13 @@ class Schema(msgspec.Struct, frozen=True):
     """Conditional and quantified effects (ADL)."""
     cost_function: Fact | None = None
     """A cost function term over the parameters whose value adds to ``cost``."""
+    variant_of: str = ""
+    """The schema this one is a physical variant of (the same effects at another speed or force), if any."""
+
+    @property
+    def family(self) -> str:
+        """The schema whose variants this one and its siblings are (itself when it is no variant)."""
+        return self.variant_of or self.name
 
     @property
     def is_strips(self) -> bool:

@@ -49,14 +49,16 @@ class Demo:
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
         self._set_entities(bus, scenario, loaded.change)
+        self._set_properties(bus, scenario, loaded.change)
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
 
     def _set_entities(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
-        """Add the scenario's own bodies to the HCG, and remove those other scenarios added."""
+        """Add (or change) the scenario's own bodies in the HCG, and remove those other scenarios added
+        (a scene entity another scenario changed is back as the domain's load just wrote it)."""
         concepts = records.uuids_by_name(domain.upsert_nodes, "Concept")
-        wanted = {e.uuid for e in scenario.entities}
-        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in wanted}
+        keep = {e.uuid for e in scenario.entities} | {n.uuid for n in domain.upsert_nodes}
+        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in keep}
         nodes, rels = [], []
         for entity in scenario.entities:
             node, is_a = records.entity_records(entity, concepts)
@@ -78,6 +80,17 @@ class Demo:
         reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
         if isinstance(reply, hcg.Rejected):
             raise LogosError(f"the scenario's bodies were rejected: {reply.violations[0].message}")
+
+    def _set_properties(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
+        """Write the scenario's physical properties over the default scene's (the load put those back)."""
+        if not scenario.properties:
+            return
+        change = GraphChange(upsert_nodes=scenario.changed_nodes(domain.upsert_nodes))
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
+        if isinstance(reply, hcg.Rejected):
+            raise LogosError(f"the scenario's properties were rejected: {reply.violations[0].message}")
+        for name, props in scenario.properties.items():
+            self.out.say(f"{name.replace('_', ' ')}: " + ", ".join(f"{k} {v:g}" for k, v in props.items()))
 
     def goal_for(self, bus: Bus, scenario: Scenario) -> Goal:
         if self.use_language and bus.alive("hermes"):
@@ -175,6 +188,10 @@ class Demo:
             text += "\n    observed: " + ", ".join(map(str, event.facts))
         if event.stage == "state" and event.facts:
             text += ": " + ", ".join(map(str, event.facts))
+        if event.stage == "imagined" and event.measured is not None:
+            text += f"\n    {event.measured.explain()}"
+        if event.stage == "failed" and event.ruled_out:
+            text += "".join(f"\n    ruled out: {r}" for r in event.ruled_out)
         self.out.say(f"[{colour}]{event.stage:>10}[/] {text}")
 
     def _after_talos_restart(self, bus: Bus, outcome: str) -> bool:

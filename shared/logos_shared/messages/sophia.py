@@ -11,6 +11,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import ValidationReport
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
 from logos_shared.plans import Explanation, Plan
+from logos_shared.world import AnyFailure
 
 SERVICE = "sophia"
 
@@ -103,6 +104,19 @@ class ExplainOrder(Message, tag="explain_order"):
     after: Annotated[int, msgspec.Meta(ge=0)]
 
 
+class RuledOut(msgspec.Struct, frozen=True):
+    """A step that failed in an earlier rehearsal for the same goal, and how (as the HCG records it)."""
+
+    plan_id: str
+    step: int
+    signature: str
+    failure: AnyFailure
+
+    def __str__(self) -> str:
+        return (f"{self.signature}, which failed in rehearsal (plan {self.plan_id[:8]}, step {self.step}): "
+                f"{self.failure.explain()}")
+
+
 class ExplainInstead(Message, tag="explain_instead"):
     """Why step `step` of a plan rather than `instead` (a step signature such as
     ``MoveToPreGrasp(gripper, home, blue_block)``), or rather than a step that makes `achieving` true
@@ -112,7 +126,7 @@ class ExplainInstead(Message, tag="explain_instead"):
     plan_id: str
     step: Annotated[int, msgspec.Meta(ge=0)]
     instead: Annotated[str, msgspec.Meta(max_length=500)] = ""
-    achieving: tuple[Fact, ...] = ()
+    achieving: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=64)] = ()
 
 
 class ExplainReplan(Message, tag="explain_replan"):
@@ -135,8 +149,8 @@ class ExplainWhatIf(Message, tag="explain_what_if"):
     of the state, nothing executed, nothing written to the HCG."""
 
     goal: Goal
-    added: tuple[Fact, ...] = ()
-    removed: tuple[Fact, ...] = ()
+    added: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=1000)] = ()
+    removed: Annotated[tuple[Fact, ...], msgspec.Meta(max_length=1000)] = ()
     time_limit_s: Seconds = 5.0
 
 
@@ -144,6 +158,9 @@ class ExplanationReply(Message, tag="explanation"):
     answer: Explanation
     plan: Plan | None = None
     """The plan the answer is about (none for answers about a goal: no plan, what if)."""
+    instead_of: tuple[RuledOut, ...] = ()
+    """Why this step and not another: the steps with the same effects that failed in earlier rehearsals
+    for the same goal (empty for an order question, or when none failed)."""
 
 
 Stage = Literal[
@@ -169,6 +186,10 @@ class Progress(Message, tag="progress"):
     """The arguments of step ``step``, in the schema's parameter order."""
     facts: tuple[Fact, ...] = ()
     failure: str = ""
+    measured: AnyFailure | None = None
+    """The typed failure of step ``step`` (stages ``imagined`` and ``executed``), with its measured numbers."""
+    ruled_out: tuple[RuledOut, ...] = ()
+    """At stage ``failed``: the steps that rehearsals ruled out for this goal, with their failures."""
     duration_s: float = 0.0
     """Wall time of this stage's own work (planning, the validated commit, the rehearsal, the step)."""
     commit_s: float = 0.0

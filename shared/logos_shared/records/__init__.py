@@ -18,6 +18,7 @@ from logos_shared.records._props import InvalidRecord
 from logos_shared.records.entities import (
     ConceptView,
     EntityView,
+    Ratings,
     Taxonomy,
     concept_records,
     concepts,
@@ -56,7 +57,8 @@ from logos_shared.records.plans import (
 from logos_shared.records.schemas import domain_model, domain_uuids, model_change, schema_of, schema_records
 
 __all__ = [
-    "IMAGINED_FAILURE", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "StoredPlan", "StoredStep", "Taxonomy",
+    "IMAGINED_FAILURE", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "Ratings", "StoredPlan",
+    "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
     "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "plan_header",
     "plan_headers", "plan_node", "step_node", "schema_of", "scope_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",
