@@ -23,7 +23,7 @@ from logos_shared.plans import Plan
 from logos_shared.records import PlanHeader
 from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
 from logos_sophia import counterfactual, recovery
-from logos_sophia.goals import GoalQueue
+from logos_sophia.goals import GoalQueue, Recent
 from logos_sophia.loop import GoalRecord, GoalRunner, instead_of
 from logos_sophia import pddl_import
 from logos_sophia.planning import (
@@ -106,6 +106,12 @@ class BusWorld:
         return outcome
 
 
+RECENT_GOALS = 1000
+"""Goal records kept in memory; an older goal is reported from its plans in the HCG."""
+RECENT_PLANS = 200
+"""Plans kept in memory; an older one is read back from the HCG when it is explained."""
+
+
 class SophiaNode(Node):
     """Plans from the HCG, rehearses in Talos, executes, monitors and explains."""
 
@@ -113,8 +119,8 @@ class SophiaNode(Node):
 
     def on_configure(self) -> None:
         self.graph = BusGraph(self)
-        self.goals: dict[str, GoalRecord] = {}
-        self.plans: dict[str, Plan] = {}
+        self.goals: Recent[str, GoalRecord] = Recent(RECENT_GOALS)
+        self.plans: Recent[str, Plan] = Recent(RECENT_PLANS)
         self.queue: GoalQueue[tuple[GoalRecord, msg.Achieve]] = GoalQueue(
             lambda item: self._run_goal(*item), self._report_position, before_each=self._reconcile)
         self.subscribe(hcg.CHANGES, self.graph.invalidate)
@@ -271,7 +277,8 @@ class SophiaNode(Node):
     def _plan(self, plan_id: str) -> Plan:
         plan = self.plans.get(plan_id)
         if plan is None:
-            plan = self.plans[plan_id] = self._load_plan(plan_id)
+            plan = self._load_plan(plan_id)
+            self.plans[plan_id] = plan
         return plan
 
     def _stored(self, plan_id: str) -> records.StoredPlan:

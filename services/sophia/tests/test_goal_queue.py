@@ -83,3 +83,13 @@ def test_what_a_crash_left_running_is_marked_interrupted_with_the_reason():
     assert plan.description == "executing; interrupted: sophia stopped"
     step = back[step_uuid(PLAN, 1)]
     assert step.properties["status"] == "interrupted" and "interrupted: sophia stopped" in step.properties["description"]
+
+
+def test_recent_keeps_only_the_most_recently_used_values():
+    from logos_sophia.goals import Recent
+
+    recent: Recent[str, int] = Recent(2)
+    recent["a"], recent["b"] = 1, 2
+    assert recent.get("a") == 1  # a read keeps "a": "b" is now the oldest
+    recent["c"] = 3
+    assert (recent.get("a"), recent.get("b"), recent.get("c"), len(recent)) == (1, None, 3, 2)
