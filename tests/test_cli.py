@@ -85,4 +85,34 @@ def test_json_errors_are_machine_readable(tmp_path):
 
     result = logos(tmp_path, "--json", "state")
     assert result.returncode == 3
-    assert "logos up" in json.loads(result.stdout)["error"]
+    error = json.loads(result.stdout)
+    assert error["type"] == "error" and error["code"] == "unavailable" and "logos up" in error["message"]
+
+
+def test_json_goes_anywhere_on_the_line_and_writes_one_document(tmp_path):
+    import json
+
+    for args in (("status", "--json"), ("--json", "status"), ("state", "red_block", "--json"),
+                 ("plans", "--json"), ("ontology", "load", "--json")):
+        result = logos(tmp_path, *args)
+        assert result.returncode == 3, (args, result.stdout, result.stderr)
+        lines = result.stdout.strip().splitlines()
+        assert len(lines) == 1 and result.stderr == "", (args, result.stdout, result.stderr)
+        json.loads(lines[0])
+    goal = logos(tmp_path, "goal", "--formal", "in(red_block, target_bin)", "--json")
+    assert goal.returncode == 3
+    last = json.loads(goal.stdout.strip().splitlines()[-1])
+    assert last["type"] == "result" and last["ok"] is False and last["outcome"] == "error"
+    assert last["error"]["code"] == "unavailable" and last["goal"]["facts"] == [
+        {"predicate": "in", "args": ["red_block", "target_bin"]}]
+
+
+def test_a_usage_error_with_json_is_a_typed_document_and_exit_2(tmp_path):
+    import json
+
+    result = logos(tmp_path, "why", "--json")
+    assert result.returncode == 2 and result.stderr == ""
+    error = json.loads(result.stdout)
+    assert error["type"] == "error" and error["code"] == "usage" and "plan" in error["message"]
+    bad_goal = json.loads(logos(tmp_path, "goal", "--formal", "in(red_block", "--json").stdout)
+    assert bad_goal["type"] == "error" and bad_goal["code"] == "usage" and "not a fact" in bad_goal["message"]

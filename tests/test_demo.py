@@ -127,8 +127,10 @@ def test_pick_and_place_demo(user, stack_config):
     for word in ("in(red_block, target_bin) ← Release", "holding(gripper, red_block) ← Grasp",
                  "arm_at(gripper, red_block) ← MoveToPreGrasp"):
         assert word in chain, chain
-    assert "goal achieved: observed in the physics" in out
-    recording = re.search(r"recording written to (\S+\.rrd)", out).group(1)
+    assert re.search(r"^\s+achieved  the physics shows the goal$", out, flags=re.M) and "goal achieved (plan" in out
+    assert "achieved goal achieved" not in out
+    recording = re.search(r"^\s+recorded  (\S+\.rrd)$", out, flags=re.M).group(1)
+    assert f"rerun {recording}" in out
     verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
     states = query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name")
@@ -144,7 +146,7 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     result = logos(user, "demo", "--scenario", "obstacle")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
-    assert re.search(r"rehearsal of MoveToPlace\(.*\) failed: Collision\(with_body='pillar'", out)
+    assert re.search(r"step \d MoveToPlace\(.*\) fails in rehearsal\n\s+collided with pillar at \(", out), out
     assert "MoveToPlaceViaWaypoint" in out and "goal achieved" in out
     failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
                          "RETURN s.action, s.description")
@@ -282,7 +284,7 @@ def test_logos_goal_and_why_as_a_user(running):
     result = logos(user, "goal", "drop the crimson cube into the container")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
-    assert "goal: in(red_block, target_bin)" in out and "goal achieved" in out
+    assert re.search(r"^\s+goal  in\(red_block, target_bin\) \(confidence", out, flags=re.M) and "goal achieved" in out
     listing = json.loads(logos(user, "--json", "plans").stdout)["plans"]
     newest = listing[0]
     assert newest["properties"]["status"] == "done"
@@ -296,6 +298,42 @@ def test_logos_goal_and_why_as_a_user(running):
         if link["producer"] >= 0:
             assert plan["steps"][link["producer"]]["schema"] in sentences
     assert "red block" in sentences or "red_block" in sentences
+
+
+def test_logos_plan_json_lines_and_short_plan_ids(running):
+    user = running
+    result = logos(user, "plan", "put the red block in the bin", "--json", "--yes")
+    assert result.returncode == 0, result.stdout + result.stderr
+    lines = [json.loads(line) for line in result.stdout.splitlines()]
+    types = [line["type"] for line in lines]
+    assert types[:2] == ["parsed_goal", "achieve_accepted"] and types[-1] == "result", types
+    assert set(types[2:-1]) == {"progress"}, types
+    done = lines[-1]
+    assert done["ok"] is True and done["command"] == "plan" and done["outcome"] == "rehearsed", done
+    assert done["goal"]["facts"] == [{"predicate": "in", "args": ["red_block", "target_bin"]}]
+    assert [s["step"]["schema"] for s in done["plan"]["steps"]] == ["MoveToPreGrasp", "Grasp", "MoveToPlace", "Release"]
+    assert done["recording"].endswith(".rrd") and done["plan_id"] == done["plan"]["header"]["plan_id"]
+
+    plan_id = done["plan_id"]
+    table = logos(user, "plans")
+    assert table.returncode == 0 and plan_id[:8] in table.stdout and plan_id not in table.stdout
+    why = logos(user, "why", plan_id[:8], "0")
+    assert why.returncode == 0, why.stderr
+    assert f"plan {plan_id[:8]}:" in why.stdout and "MoveToPreGrasp" in why.stdout
+    steps = json.loads(logos(user, "plans", plan_id[:6], "--json").stdout)
+    assert steps["header"]["plan_id"] == plan_id and len(steps["steps"]) == 4
+    nosuch = logos(user, "why", "fffffffff", "--json")
+    error = json.loads(nosuch.stdout)
+    assert nosuch.returncode == 1 and error["code"] == "not_found" and "logos plans" in error["message"]
+
+
+def test_logos_state_of_an_unknown_entity_says_what_there_is(running):
+    result = logos(running, "state", "red_blok")
+    assert result.returncode == 1
+    assert "no entity named 'red_blok'" in result.stderr and "did you mean 'red_block'" in result.stderr
+    assert "'logos state'" in result.stderr and "Traceback" not in result.stderr
+    typed = json.loads(logos(running, "state", "nosuch", "--json").stdout)
+    assert typed["code"] == "not_found" and "red_block" in typed["detail"]["entities"]
 
 
 def test_logos_goal_asks_declines_and_says_what_is_missing(running):
@@ -375,10 +413,24 @@ def test_logos_scene_load(running):
     scene = Path(__file__).resolve().parents[1] / "deploy" / "scenes" / "two_blocks_and_a_wall.toml"
     result = logos(running, "--json", "scene", "load", str(scene))
     assert result.returncode == 0, result.stderr
-    state = json.loads(result.stdout)["state"]
+    loaded = json.loads(result.stdout)
+    state = loaded["state"]
     assert {"red_block", "blue_block", "wall", "target_bin"} <= set(state["poses"])
     facts = {f"{f['predicate']}({', '.join(f['args'])})" for f in state["facts"]}
     assert {"on(red_block, table)", "on(blue_block, table)", "gripper_empty(gripper)"} <= facts
+    assert loaded["committed"]["type"] == "committed" and "wall" in loaded["added"]
+    # the HCG holds the new world at once: its states and the entities with the scene's geometry
+    now = json.loads(logos(running, "--json", "state").stdout)["facts"]
+    assert set(now) == facts, (now, facts)
+    assert query(running, "MATCH (e:Entity {name: 'blue_block'}) RETURN e.position_y, e.mass") == [[0.1, 0.08]]
+    assert query(running, "MATCH (e:Entity {name: 'wall'})-[:IS_A]->(c) RETURN c.name") == [["Obstacle"]]
+    # a scene without the wall takes it out of the HCG again (nothing else refers to it)
+    no_wall = Path(running["LOGOS_HOME"]) / "no_wall.toml"
+    no_wall.write_text(scene.read_text().split("[[obstacles]]")[0])
+    again = logos(running, "scene", "load", str(no_wall))
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert re.search(r"removed: +wall", again.stdout), again.stdout
+    assert query(running, "MATCH (e:Entity {name: 'wall'}) RETURN count(e)") == [[0]]
     broken = Path(running["LOGOS_HOME"]) / "broken.toml"
     broken.write_text('[[blocks]]\nname = "x"\npose = { position = [0, 0] }\n')
     bad = logos(running, "scene", "load", str(broken))
@@ -389,7 +441,7 @@ def test_demo_with_the_formal_goal(user, stack_config):
     result = logos(user, "demo", "--formal")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
-    assert "goal (formal): in(red_block, target_bin)" in out and "goal achieved" in out
+    assert "goal  in(red_block, target_bin) (formal)" in out and "goal achieved" in out
     with Bus(stack_config.bus) as bus:
         assert bus.call(hermes.HEALTH, hermes.HEALTH.request(), timeout=30)  # hermes ran, and was not asked
         assert_resting_in_the_bin(bus)

@@ -7,6 +7,7 @@ tagged union (``Failure``, tag field ``kind``) so a caller can branch on what we
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Union
 
 import msgspec
@@ -241,12 +242,27 @@ class ObservedState(msgspec.Struct, frozen=True):
 # ------------------------------------------------------------------------------------------ failures
 
 
+def spoken_number(value: object) -> str:
+    """A value as a person reads it: floats rounded to millimetres (3 decimals, no trailing zeros)."""
+    if isinstance(value, float):
+        return f"{value:.3f}".rstrip("0").rstrip(".") if abs(value) >= 0.0005 else "0"
+    if isinstance(value, (tuple, list)):
+        return "(" + ", ".join(spoken_number(v) for v in value) + ")"
+    return str(value)
+
+
+def _at(position: Sequence[float]) -> str:
+    return "at " + spoken_number(tuple(position)) + " m"
+
+
 class Failure(msgspec.Struct, frozen=True, tag_field="kind"):
-    """Base of the typed step failures."""
+    """Base of the typed step failures; `describe` says each in English, numbers rounded."""
 
     def describe(self) -> str:
-        fields = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.__struct_fields__)
-        return f"{type(self).__name__}({fields})"
+        """The failure as one English sentence fragment (e.g. "collided with pillar at … after 1.2 s")."""
+        words = type(self).__name__
+        fields = ", ".join(f"{f.replace('_', ' ')} {spoken_number(getattr(self, f))}" for f in self.__struct_fields__)
+        return f"{words}: {fields}" if fields else words
 
 
 class Collision(Failure, tag="collision"):
@@ -254,15 +270,24 @@ class Collision(Failure, tag="collision"):
     at_time: float
     position: Vec3
 
+    def describe(self) -> str:
+        return f"collided with {self.with_body} {_at(self.position)}, {spoken_number(self.at_time)} s into the run"
+
 
 class GraspFailed(Failure, tag="grasp_failed"):
     reason: str
+
+    def describe(self) -> str:
+        return f"the grasp failed: {self.reason}"
 
 
 class ObjectDropped(Failure, tag="object_dropped"):
     body: str
     at_time: float
     position: Vec3
+
+    def describe(self) -> str:
+        return f"dropped {self.body} {_at(self.position)}, {spoken_number(self.at_time)} s into the run"
 
 
 class Unreachable(Failure, tag="unreachable"):
@@ -271,17 +296,31 @@ class Unreachable(Failure, tag="unreachable"):
     #: (min, max) per axis x, y, z.
     limits: tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
+    def describe(self) -> str:
+        reach = ", ".join(f"{axis} {spoken_number(lo)} to {spoken_number(hi)}"
+                          for axis, (lo, hi) in zip("xyz", self.limits))
+        return f"{self.target} {_at(self.position)} is out of the gripper's reach ({reach} m)"
+
 
 class StepTimeout(Failure, tag="timeout"):
     after_s: float
+
+    def describe(self) -> str:
+        return f"the step did not finish within {spoken_number(self.after_s)} s"
 
 
 class UnknownEntity(Failure, tag="unknown_entity"):
     name: str
 
+    def describe(self) -> str:
+        return f"there is no body named {self.name} in the world"
+
 
 class InvalidStep(Failure, tag="invalid_step"):
     reason: str
+
+    def describe(self) -> str:
+        return f"the step cannot run: {self.reason}"
 
 
 AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, StepTimeout, UnknownEntity, InvalidStep]

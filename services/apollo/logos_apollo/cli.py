@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 from pathlib import Path
 
 import msgspec
 
 from logos_apollo.output import Output
+from logos_apollo.render import short_id
 from logos_apollo.supervisor import Component, Supervisor
 from logos_shared.config import ConfigError, load_config
 from logos_shared.errors import LogosError
@@ -89,15 +91,14 @@ def cmd_ontology_load(args, out: Output) -> int:
         with Bus(load_config().bus) as bus:
             loaded = load_checked(bus, args.domain)
     except DomainError as exc:
-        out.error(f"domain {args.domain}: {exc}")
-        return EXIT_USAGE if not Path(args.domain).exists() and exc.item == args.domain else EXIT_FAILED
+        usage = not Path(args.domain).exists() and exc.item == args.domain
+        out.error(f"domain {args.domain}: {exc}", code="usage" if usage else "failed")
+        return EXIT_USAGE if usage else EXIT_FAILED
     except DomainMismatch as exc:
-        out.data({"mismatches": exc.problems})
-        out.error(exc.message)
+        out.error(exc.message, code="bad_request", mismatches=exc.problems)
         return EXIT_FAILED
     except DomainRejected as exc:
-        out.data({"rejected": exc.violations})
-        out.error(exc.message)
+        out.error(exc.message, code="invalid_change", violations=exc.violations)
         for v in exc.violations:
             out.say(f"  {v.focus_node} {v.path or ''}: {v.message}")
         return EXIT_FAILED
@@ -123,37 +124,68 @@ def _bus():
 
 def cmd_demo(args, out: Output) -> int:
     from logos_apollo.demo import SCENARIOS, Demo
+    from logos_apollo.results import CommandError, GoalResult
 
     scenario = SCENARIOS[args.scenario]
-    ok = Demo(load_config(), out, use_language=not args.formal).run(scenario)
-    if ok:
+    demo = Demo(load_config(), out, use_language=not args.formal)
+    try:
+        result = demo.run(scenario)
+    except LogosError as exc:
+        if not out.json_mode:
+            raise
+        out.data(GoalResult(command="demo", ok=False, outcome="error", scenario=scenario.name, goal_id=demo.goal_id,
+                            goal=demo.goal, parse=demo.parse, plan_id=demo.watch.plan_id, facts=demo.watch.facts,
+                            error=CommandError(code=exc.code.value, message=exc.message, detail=exc.detail)))
+        return EXIT_UNAVAILABLE if exc.code.value == "unavailable" else EXIT_FAILED
+    out.data(result)
+    if result.recording:
+        out.say(f"open the goal's recording with: rerun {result.recording}")
+    if result.ok:
         out.say(f"[bold green]scenario {scenario.name}: success[/]")
         return EXIT_OK
-    out.error(f"scenario {scenario.name} did not succeed")
+    if not out.json_mode:
+        out.error(f"scenario {scenario.name} did not succeed")
     return EXIT_FAILED
 
 
 def _achieve(args, out: Output, execute: bool) -> int:
-    from logos_apollo.client import GoalFollower, parse_goal
+    from logos_apollo.client import GoalFollower, GoalWatch, parse_goal, stored_plan
     from logos_apollo.demo import Demo
     from logos_apollo.language import understand
+    from logos_apollo.results import CommandError, GoalResult
 
+    command = "goal" if execute else "plan"
     formal = parse_goal(args.request) if args.formal else None
-    with _bus() as bus:
-        goal = formal or understand(bus, args.request, out, assume_yes=args.yes)
-        if goal is None:
-            return EXIT_FAILED
-        shower = Demo(load_config(), out)
-        final = "unknown"
-        with GoalFollower(bus) as follower:
-            follower.achieve(goal, request="" if args.formal else args.request, execute=execute)
-            for event in follower.events(args.timeout):
-                shower.show(event)
-                if event.stage in ("achieved", "failed"):
-                    final = event.stage
-                if not execute and event.stage == "rehearsed":
-                    final = "rehearsed"
-    return EXIT_OK if final in ("achieved", "rehearsed") else EXIT_FAILED
+    watch, parsed, goal, goal_id = GoalWatch(execute), None, formal, ""
+    try:
+        with _bus() as bus:
+            if formal is None:
+                understood = understand(bus, args.request, out, assume_yes=args.yes)
+                parsed, goal = understood.reply, understood.goal
+                if goal is None:
+                    out.data(GoalResult(command=command, ok=False, outcome=understood.outcome, parse=parsed))
+                    return EXIT_FAILED
+            shower = Demo(load_config(), out)
+            with GoalFollower(bus) as follower:
+                goal_id = follower.achieve(goal, request="" if args.formal else args.request, execute=execute)
+                out.event(follower.accepted)
+                for event in follower.events(args.timeout):
+                    watch.see(event)
+                    shower.show(event)
+            plan = stored_plan(bus, watch.plan_id) if watch.plan_id else None
+    except LogosError as exc:
+        if not out.json_mode:
+            raise
+        out.data(GoalResult(command=command, ok=False, outcome="error", goal_id=goal_id, goal=goal,
+                            parse=parsed, plan_id=watch.plan_id, facts=watch.facts,
+                            error=CommandError(code=exc.code.value, message=exc.message, detail=exc.detail)))
+        return EXIT_UNAVAILABLE if exc.code.value == "unavailable" else EXIT_FAILED
+    ok = watch.outcome == ("achieved" if execute else "rehearsed")
+    out.data(GoalResult(command=command, ok=ok, outcome=watch.outcome, goal_id=goal_id, goal=goal, parse=parsed,
+                        facts=watch.facts, plan_id=watch.plan_id, plan=plan, failure=watch.failure,
+                        recording=watch.recording))
+    shower.summary(watch, plan)
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def cmd_goal(args, out: Output) -> int:
@@ -164,7 +196,7 @@ def cmd_plan(args, out: Output) -> int:
     if args.pddl:
         return _plan_pddl(args, out)
     if not args.request:
-        out.error('give a request ("put the red block in the bin") or --pddl DOMAIN PROBLEM')
+        out.error('give a request ("put the red block in the bin") or --pddl DOMAIN PROBLEM', code="usage")
         return EXIT_USAGE
     return _achieve(args, out, execute=False)
 
@@ -177,77 +209,124 @@ def _plan_pddl(args, out: Output) -> int:
         request = sophia.PlanPddl(domain=domain_path.read_text(), problem=problem_path.read_text(),
                                   time_limit_s=args.time_limit)
     except OSError as exc:
-        out.error(f"cannot read {exc.filename}: {exc.strerror}")
+        out.error(f"cannot read {exc.filename}: {exc.strerror}", code="usage")
         return EXIT_USAGE
     with _bus() as bus:
         reply = bus.call(sophia.PLAN_PDDL, request, timeout=args.time_limit + 120)
     out.data(reply)
     if isinstance(reply, sophia.NoPlan):
-        out.error(f"no plan ({reply.kind}): {reply.reason}")
+        if not out.json_mode:
+            out.error(f"no plan ({reply.kind.replace('_', ' ')}): {reply.reason}")
         return EXIT_FAILED
     if args.out:
         Path(args.out).write_text(reply.ipc)
-    out.say(f"plan {reply.plan_id} ({len(reply.plan.steps)} steps, written to the HCG in scope {reply.scope})")
+    out.say(f"plan {short_id(reply.plan_id)} ({len(reply.plan.steps)} steps, written to the HCG in scope {reply.scope})")
     if not args.json:
         sys.stdout.write(reply.ipc)
     return EXIT_OK
 
 
 def cmd_why(args, out: Output) -> int:
+    from logos_apollo.client import resolve_plan
+    from logos_apollo.language import render
     from logos_shared.messages import sophia
 
+    if args.before is not None and args.step is None:
+        out.error("--before needs a STEP: logos why PLAN STEP_A --before STEP_B", code="usage")
+        return EXIT_USAGE
     with _bus() as bus:
+        plan_id = resolve_plan(bus, args.plan)
         if args.before is not None:
-            if args.step is None:
-                out.error("--before needs a STEP: logos why PLAN STEP_A --before STEP_B")
-                return EXIT_USAGE
-            reply = bus.call(sophia.EXPLAIN_ORDER, sophia.ExplainOrder(plan_id=args.plan, before=args.step,
+            reply = bus.call(sophia.EXPLAIN_ORDER, sophia.ExplainOrder(plan_id=plan_id, before=args.step,
                                                                        after=args.before))
             answers = [reply.answer]
         elif args.step is not None:
-            reply = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=args.step))
+            reply = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=plan_id, step=args.step))
             answers = [reply.answer]
         else:
-            first = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=0))
-            answers = [first.answer] + [
-                bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=args.plan, step=i)).answer
-                for i in range(1, len(first.plan.steps))
+            reply = bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=plan_id, step=0))
+            answers = [reply.answer] + [
+                bus.call(sophia.EXPLAIN_STEP, sophia.ExplainStep(plan_id=plan_id, step=i)).answer
+                for i in range(1, len(reply.plan.steps))
             ]
-            reply = first
-        from logos_apollo.language import render
-
         sentences = [line for answer in answers for line in render(bus, reply.plan, answer)]
-    out.data({"plan": reply.plan, "answers": answers, "sentences": sentences})
+    out.data({"plan_id": plan_id, "plan": reply.plan, "answers": answers, "sentences": sentences})
+    out.say(f"plan {short_id(plan_id)}:")
     for line in sentences:
-        out.say(line)
+        out.say(f"  {out.plain(line)}")
     return EXIT_OK
 
 
 def cmd_state(args, out: Output) -> int:
+    from logos_shared.errors import NotFound
     from logos_shared.messages import hcg_store as hcg
 
     with _bus() as bus:
-        facts = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity=args.entity or "")).facts
+        try:
+            facts = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState(entity=args.entity or "")).facts
+        except NotFound:
+            names = _entity_names(bus)
+            near = difflib.get_close_matches(args.entity, names, n=3, cutoff=0.5)
+            hint = (f"did you mean {' or '.join(repr(n) for n in near)}? " if near else "") + \
+                "'logos state' shows every entity's state"
+            out.error(f"no entity named {args.entity!r}; {hint}", code="not_found", entity=args.entity,
+                      closest=near, entities=names)
+            return EXIT_FAILED
     out.data({"entity": args.entity, "facts": [str(f) for f in facts]})
-    out.table(f"current state of {args.entity or 'the world'}", ["fact"], [[str(f)] for f in facts])
+    out.table(f"current state of {args.entity or 'the world'}", ["fact"], [[out.plain(str(f))] for f in facts])
     return EXIT_OK
 
 
+def _entity_names(bus) -> list[str]:
+    from logos_shared import records
+    from logos_shared.messages import hcg_store as hcg
+
+    reply = bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
+    return sorted(e.name for e in records.entities(reply.nodes, reply.rels))
+
+
+def _when(created_at: str) -> str:
+    """An ISO time stamp as people read it, to the second, in UTC."""
+    return created_at[:19].replace("T", " ") if created_at else ""
+
+
+def _goal_text(goal) -> str:
+    return ", ".join([str(f) for f in goal.facts] + [f"not {f}" for f in goal.facts_not])
+
+
 def cmd_plans(args, out: Output) -> int:
+    from logos_apollo.client import resolve_plan, stored_plan
     from logos_shared.messages import hcg_store as hcg
     from logos_shared.records import plan_headers
 
     with _bus() as bus:
+        if args.plan:
+            return _show_plan(out, stored_plan(bus, resolve_plan(bus, args.plan)))
         plans = bus.call(hcg.LIST_PLANS, hcg.ListPlans()).nodes
+    headers = plan_headers(plans)
     out.data({"plans": plans})
-    rows = [[p.plan_id, p.status, ", ".join([str(f) for f in p.goal.facts] + [f"not {f}" for f in p.goal.facts_not]),
-             p.created_at] for p in plan_headers(plans)]
-    out.table("plans", ["plan", "status", "goal", "created"], rows)
+    rows = [[short_id(p.plan_id), p.status, out.plain(_goal_text(p.goal)), f"{p.cost:g}", _when(p.created_at)]
+            for p in headers]
+    out.table("plans, newest first", ["plan", "status", "goal", "cost", "created (UTC)"], rows, right=("cost",))
+    return EXIT_OK
+
+
+def _show_plan(out: Output, plan) -> int:
+    out.data(plan)
+    header = plan.header
+    out.say(f"plan {header.plan_id}  {header.status}  created {_when(header.created_at)} UTC")
+    out.say(f"  goal: {out.plain(_goal_text(header.goal))}")
+    if header.description:
+        out.say(f"  {out.plain(header.description)}")
+    rows = [[str(s.step.index), out.plain(s.step.signature), s.status, out.plain(s.description)] for s in plan.steps]
+    out.table("steps", ["step", "action", "status", "detail"], rows, right=("step",))
     return EXIT_OK
 
 
 def cmd_scene_load(args, out: Output) -> int:
+    from logos_apollo.scenes import commit_scene
     from logos_shared.errors import BadRequest
+    from logos_shared.messages import hcg_store as hcg
     from logos_shared.messages import talos
     from logos_shared.world import SceneSpec
 
@@ -257,17 +336,32 @@ def cmd_scene_load(args, out: Output) -> int:
         scene = (msgspec.toml.decode(raw, type=SceneSpec) if path.suffix == ".toml"
                  else msgspec.json.decode(raw, type=SceneSpec))
     except (OSError, msgspec.DecodeError) as exc:
-        out.error(f"cannot read the scene {path}: {exc}")
+        out.error(f"cannot read the scene {path}: {exc}", code="usage")
         return EXIT_USAGE
-    try:
-        with _bus() as bus:
+    with _bus() as bus:
+        try:
             obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(scene=scene), timeout=60)
-    except BadRequest as exc:
-        out.error(f"{path}: {exc.message}; nothing loaded")
+        except BadRequest as exc:
+            out.error(f"{path}: {exc.message}; nothing loaded", code="bad_request", **exc.detail)
+            return EXIT_FAILED
+        committed = commit_scene(bus, obs, reason=f"scene load {path.name}")
+    if isinstance(committed.reply, hcg.Rejected):
+        violations = committed.reply.violations
+        out.error(f"talos loaded {path}, but the HCG rejected its entities and states: "
+                  + "; ".join(f"{v.focus_node} {v.path or ''}: {v.message}" for v in violations[:5]),
+                  code="invalid_change", violations=violations)
         return EXIT_FAILED
-    out.data(obs)
-    out.say(f"scene loaded: {', '.join(sorted(obs.state.poses))}")
-    out.say("facts: " + ", ".join(map(str, obs.state.facts)))
+    out.data({"state": obs.state, "scene": obs.scene, "entities": obs.entities, "committed": committed.reply,
+              "added": committed.added, "updated": committed.updated, "removed": committed.removed,
+              "kept": committed.kept})
+    out.say(f"scene loaded into talos and the HCG (commit {committed.reply.change_id})")
+    for label, names in (("bodies", sorted(obs.state.poses)), ("added", committed.added),
+                         ("removed", committed.removed), ("kept", committed.kept)):
+        if names:
+            out.say(f"  {label + ':':<8} {out.plain(', '.join(names))}")
+    if committed.kept:
+        out.say("           (not in the scene, kept without a current state: plans refer to them)")
+    out.say(f"  {'facts:':<8} {out.plain(', '.join(map(str, obs.state.facts)))}")
     return EXIT_OK
 
 
@@ -284,30 +378,44 @@ def cmd_query(args, out: Output) -> int:
     return EXIT_OK
 
 
+def _options(default) -> argparse.ArgumentParser:
+    """``--json`` and ``--debug``: the command's own take no default, so one given before the command
+    is not undone after it (argparse lets a subcommand's defaults override the main parser's)."""
+    options = argparse.ArgumentParser(add_help=False)
+    options.add_argument("--json", action="store_true", default=default,
+                         help="machine-readable output: one JSON document (JSON lines for live progress)")
+    options.add_argument("--debug", action="store_true", default=default, help="show tracebacks")
+    return options
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="logos", description="LOGOS: plan by reasoning over a causal graph.")
-    parser.add_argument("--json", action="store_true", help="machine-readable output")
-    parser.add_argument("--debug", action="store_true", help="show tracebacks")
+    options = _options(argparse.SUPPRESS)
+    parser = argparse.ArgumentParser(prog="logos", description="LOGOS: plan by reasoning over a causal graph.",
+                                     parents=[_options(False)])
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    sub.add_parser("up", help="start Neo4j, the Zenoh router and every service").set_defaults(run=cmd_up)
-    sub.add_parser("status", help="show each component's presence and version").set_defaults(run=cmd_status)
-    sub.add_parser("down", help="stop everything 'logos up' started").set_defaults(run=cmd_down)
-    schema = sub.add_parser("schema", help="export the JSON Schema of every bus message")
+
+    def command(parent, name: str, **kw) -> argparse.ArgumentParser:
+        return parent.add_parser(name, parents=[options], **kw)
+
+    command(sub, "up", help="start Neo4j, the Zenoh router and every service").set_defaults(run=cmd_up)
+    command(sub, "status", help="show each component's presence and version").set_defaults(run=cmd_status)
+    command(sub, "down", help="stop everything 'logos up' started").set_defaults(run=cmd_down)
+    schema = command(sub, "schema", help="export the JSON Schema of every bus message")
     schema.add_argument("-o", "--output", help="write to this file instead of standard output")
     schema.set_defaults(run=cmd_schema)
-    onto = sub.add_parser("ontology", help="the ontology and domain knowledge in the HCG")
+    onto = command(sub, "ontology", help="the ontology and domain knowledge in the HCG")
     onto_sub = onto.add_subparsers(dest="action", required=True, metavar="ACTION")
-    load = onto_sub.add_parser("load", help="load a domain (with the core vocabulary it uses) into the HCG")
+    load = command(onto_sub, "load", help="load a domain (with the core vocabulary it uses) into the HCG")
     load.add_argument("--domain", default="pick_and_place", help="a domain: a name in ontology/domains, a domain folder, or a .ttl file")
     load.set_defaults(run=cmd_ontology_load)
-    demo = sub.add_parser("demo", help="run the pick-and-place demo through all six processes")
+    demo = command(sub, "demo", help="run the pick-and-place demo through all six processes")
     demo.add_argument("--scenario", default="pick-and-place",
                       choices=sorted(_scenarios()))
     demo.add_argument("--formal", action="store_true", help="send the formal goal, not the sentence")
     demo.set_defaults(run=cmd_demo)
     for name, fn, text in (("goal", cmd_goal, "understand a request and achieve it, with live progress"),
                            ("plan", cmd_plan, "understand a request, plan and rehearse it; do not execute")):
-        cmd = sub.add_parser(name, help=text)
+        cmd = command(sub, name, help=text)
         cmd.add_argument("request", nargs="?" if name == "plan" else None,
                          help='e.g. "put the red block in the bin"')
         cmd.add_argument("--formal", action="store_true", help="the request is a formal goal: in(red_block, target_bin)")
@@ -319,21 +427,23 @@ def build_parser() -> argparse.ArgumentParser:
                              help="import a PDDL domain and problem into the HCG and plan for it")
             cmd.add_argument("--out", help="with --pddl: write the plan in IPC format to this file")
             cmd.add_argument("--time-limit", type=float, default=60.0, help="with --pddl: planner time limit (s)")
-    why = sub.add_parser("why", help="explain a plan's steps and orderings by their causal links")
-    why.add_argument("plan", help="plan id")
+    why = command(sub, "why", help="explain a plan's steps and orderings by their causal links")
+    why.add_argument("plan", help="plan id, or any unique start of one (as 'logos plans' shows it)")
     why.add_argument("step", nargs="?", type=int, help="step index (all steps when omitted)")
     why.add_argument("--before", type=int, metavar="STEP_B", help="why STEP comes before STEP_B")
     why.set_defaults(run=cmd_why)
-    state = sub.add_parser("state", help="the current state of an entity, or of the world")
+    state = command(sub, "state", help="the current state of an entity, or of the world")
     state.add_argument("entity", nargs="?")
     state.set_defaults(run=cmd_state)
-    sub.add_parser("plans", help="the plans in the HCG, newest first").set_defaults(run=cmd_plans)
-    scene = sub.add_parser("scene", help="the simulated world")
+    plans = command(sub, "plans", help="the plans in the HCG, newest first; with PLAN, that plan's steps")
+    plans.add_argument("plan", nargs="?", help="plan id, or any unique start of one")
+    plans.set_defaults(run=cmd_plans)
+    scene = command(sub, "scene", help="the simulated world")
     scene_sub = scene.add_subparsers(dest="action", required=True, metavar="ACTION")
-    scene_load = scene_sub.add_parser("load", help="load a scene file (TOML or JSON SceneSpec) into talos")
+    scene_load = command(scene_sub, "load", help="load a scene file (TOML or JSON SceneSpec) into talos and the HCG")
     scene_load.add_argument("file")
     scene_load.set_defaults(run=cmd_scene_load)
-    query = sub.add_parser("query", help="a read-only Cypher query against the HCG")
+    query = command(sub, "query", help="a read-only Cypher query against the HCG")
     query.add_argument("cypher")
     query.add_argument("--limit", type=int, default=200)
     query.add_argument("--timeout", type=float, default=10.0,
@@ -342,29 +452,60 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _UsageError(Exception):
+    """argparse's complaint about the command line."""
+
+
+def _parse(parser: argparse.ArgumentParser, argv: list[str] | None) -> argparse.Namespace:
+    """The arguments; with ``--json`` anywhere, a usage error is a JSON document too (exit 2)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if "--json" not in argv:
+        return parser.parse_args(argv)
+
+    def fail(message: str) -> None:
+        raise _UsageError(message)
+
+    for each in [parser, *_subparsers(parser)]:
+        each.error = fail
+    return parser.parse_args(argv)
+
+
+def _subparsers(parser: argparse.ArgumentParser):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                yield child
+                yield from _subparsers(child)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = _parse(parser, argv)
+    except _UsageError as exc:
+        Output(True).error(str(exc), code="usage")
+        return EXIT_USAGE
     out = Output(args.json)
     try:
         return args.run(args, out)
     except (LogosError, ConfigError) as exc:
         if args.debug:
             raise
-        out.error(str(exc))
-        return EXIT_UNAVAILABLE if getattr(exc, "code", None) == "unavailable" else EXIT_FAILED
+        code = exc.code.value if isinstance(exc, LogosError) else "failed"
+        out.error(str(exc), code=code, **(exc.detail if isinstance(exc, LogosError) else {}))
+        return EXIT_UNAVAILABLE if code == "unavailable" else EXIT_FAILED
     except ValueError as exc:  # a malformed argument: a formal goal, a scene file's content
         if args.debug:
             raise
-        out.error(str(exc))
+        out.error(str(exc), code="usage")
         return EXIT_USAGE
     except KeyboardInterrupt:
-        out.error("interrupted")
+        out.error("interrupted", code="interrupted")
         return 130
     except Exception as exc:
         if args.debug:
             raise
-        out.error(f"{type(exc).__name__}: {exc} (run with --debug for the traceback)")
+        out.error(f"{type(exc).__name__}: {exc} (run with --debug for the traceback)", code="internal")
         return EXIT_FAILED
 
 

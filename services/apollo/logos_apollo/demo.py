@@ -6,9 +6,12 @@ import dataclasses
 import time
 from dataclasses import dataclass
 
-from logos_apollo.client import GoalFollower, parse_goal
+from logos_apollo.client import GoalFollower, GoalWatch, parse_goal, stored_plan
 from logos_apollo.domains import load_checked
 from logos_apollo.output import Output
+from logos_apollo.render import progress_lines, short_id
+from logos_apollo.results import GoalResult
+from logos_apollo.scenes import commit_observed_state
 from logos_apollo.supervisor import Supervisor
 from logos_shared import records
 from logos_shared.bus import Bus
@@ -17,7 +20,8 @@ from logos_shared.domain import Goal
 from logos_shared.errors import LogosError
 from logos_shared.graph import GraphChange
 from logos_shared.messages import hcg_store as hcg
-from logos_shared.messages import sophia, talos
+from logos_shared.messages import hermes, sophia, talos
+from logos_shared.records import StoredPlan
 from logos_shared.topology import service
 from logos_shared.world import Step
 
@@ -85,6 +89,13 @@ class Demo:
         self.out = out
         self.use_language = use_language
         self.supervisor = Supervisor(config)
+        self.watch = GoalWatch()
+        """The progress of the last goal followed."""
+        self.goal_id = ""
+        self.goal: Goal | None = None
+        self.parse: hermes.ParseReply | None = None
+        self.failure = ""
+        """Why the scenario did not succeed, beside the goal's own failure."""
 
     # set-up ------------------------------------------------------------------------------------
     def ensure_running(self) -> None:
@@ -99,11 +110,16 @@ class Demo:
 
     def prepare(self, bus: Bus, scenario: Scenario) -> None:
         loaded = load_checked(bus, scenario.domain, reason="demo: ontology load")
+        self.out.event(loaded.reply)
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
         self._set_obstacle(bus, scenario.name == "obstacle", loaded.change)
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
+        self.out.event(obs)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
+        moved = commit_observed_state(bus, obs, "demo: the new world's state")
+        if isinstance(moved, hcg.Rejected):
+            raise LogosError(f"the HCG rejected the new world's state: {moved.violations[0].message}")
 
     def _set_obstacle(self, bus: Bus, present: bool, domain: GraphChange) -> None:
         wall, is_a = records.entity_records(PILLAR, records.uuids_by_name(domain.upsert_nodes, "Concept"))
@@ -124,37 +140,43 @@ class Demo:
         if self.use_language and bus.alive("hermes"):
             from logos_apollo.language import understand
 
-            goal = understand(bus, scenario.request, self.out)
-            if goal is not None:
-                return goal
-        self.out.say(f"goal (formal): {scenario.formal}")
+            understood = understand(bus, scenario.request, self.out)
+            self.parse = understood.reply
+            if understood.goal is not None:
+                return understood.goal
+        self.out.say(f"{'goal':>10}  {scenario.formal} (formal)")
         return parse_goal(scenario.formal)
 
     # running -----------------------------------------------------------------------------------
-    def run(self, scenario: Scenario) -> bool:
+    def run(self, scenario: Scenario) -> GoalResult:
+        """Run the scenario on the stack (started if need be); ``ok`` when it succeeded."""
         self.ensure_running()
         with Bus(self.config.bus) as bus:
-            self.prepare(bus, scenario)
-            if scenario.setup and not self._set_up(bus, scenario):
-                return False
-            self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
-            self.out.say(f'request: "{scenario.request}"')
-            goal = self.goal_for(bus, scenario)
-            if scenario.disturbance is not None:
-                bus.call(talos.DISTURB, scenario.disturbance, timeout=30)
-            outcome = self._follow(bus, goal, scenario)
-            if scenario.name == "service-down":
-                return self._after_talos_restart(bus, goal, outcome)
-            if not scenario.expect_achieved:
-                return outcome == "failed"
-            return outcome == "achieved" and self._physics_shows(bus, scenario.expect)
+            ok = self._run(bus, scenario)
+            return self.result(scenario, ok, bus)
+
+    def _run(self, bus: Bus, scenario: Scenario) -> bool:
+        self.prepare(bus, scenario)
+        if scenario.setup and not self._set_up(bus, scenario):
+            return False
+        self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
+        self.out.say(f'request: "{scenario.request}"')
+        goal = self.goal = self.goal_for(bus, scenario)
+        if scenario.disturbance is not None:
+            bus.call(talos.DISTURB, scenario.disturbance, timeout=30)
+        outcome = self._follow(bus, goal, scenario)
+        if scenario.name == "service-down":
+            return self._after_talos_restart(bus, goal, outcome)
+        if not scenario.expect_achieved:
+            return outcome == "failed"
+        return outcome == "achieved" and self._physics_shows(bus, scenario.expect)
 
     def _set_up(self, bus: Bus, scenario: Scenario) -> bool:
         """Achieve the scenario's starting state through the physics."""
         self.out.say(f"[bold]setting up[/]: {scenario.setup}")
         setup = dataclasses.replace(scenario, request=scenario.setup, disturbance=None)
         if self._follow(bus, parse_goal(scenario.setup), setup) != "achieved":
-            self.out.error(f"the set-up {scenario.setup} was not achieved")
+            self._problem(f"the set-up {scenario.setup} was not achieved")
             return False
         return self._physics_shows(bus, scenario.setup)
 
@@ -165,27 +187,29 @@ class Demo:
         observed = set(bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state.facts)
         missing = [f for f in parse_goal(expect).facts if f not in observed]
         if missing:
-            self.out.error("the physics does not show " + ", ".join(map(str, missing)))
+            self._problem("the physics does not show " + ", ".join(map(str, missing)))
             return False
         self.out.say("the physics shows " + ", ".join(map(str, parse_goal(expect).facts)))
         return True
 
     def _follow(self, bus: Bus, goal: Goal, scenario: Scenario) -> str:
-        outcome = "unknown"
+        """Achieve ``goal``, showing its progress; its outcome (``achieved`` or ``failed``)."""
         disturbance, fired = scenario.disturbance, False
+        self.watch = GoalWatch()
         with GoalFollower(bus) as follower:
-            goal_id = follower.achieve(goal, request=scenario.request)
-            self.out.data({"goal_id": goal_id})
+            self.goal_id = follower.achieve(goal, request=scenario.request)
+            self.out.event(follower.accepted)
             for event in follower.events(GOAL_TIMEOUT_S):
+                self.watch.see(event)
                 self.show(event)
-                if event.stage in ("achieved", "failed"):
-                    outcome = event.stage
                 if disturbance is not None and not fired and _after(disturbance.after, event):
                     fired = True
                     self._tell_disturbance(bus, disturbance)
         if disturbance is not None and not fired:
             bus.call(talos.DISTURB, talos.Disturb(after=disturbance.after), timeout=30)  # disarm it
-        return outcome
+        if not self.out.json_mode:
+            self.summary(self.watch, stored_plan(bus, self.watch.plan_id) if self.watch.plan_id else None)
+        return self.watch.outcome
 
     def _tell_disturbance(self, bus: Bus, disturbance: talos.Disturb) -> None:
         """Say what the disturbance that fired after the event's step did."""
@@ -198,30 +222,50 @@ class Demo:
             self.out.say("[yellow]  talos stopped[/]")
 
     def show(self, event: sophia.Progress) -> None:
-        self.out.data(event)
-        style = {"failed": "bold red", "mismatch": "yellow", "achieved": "bold green", "imagined": "cyan",
-                 "rehearsed": "cyan"}
-        colour = style.get(event.stage, "white")
-        text = event.message
-        if event.stage == "executed" and event.facts:
-            text += "\n    observed: " + ", ".join(map(str, event.facts))
-        if event.stage == "state" and event.facts:
-            text += ": " + ", ".join(map(str, event.facts))
-        self.out.say(f"[{colour}]{event.stage:>10}[/] {text}")
+        """A progress event: its JSON line, or its stage and text with the details indented below."""
+        self.out.event(event)
+        for line in progress_lines(event):
+            self.out.say(line)
+
+    def summary(self, watch: GoalWatch, plan: StoredPlan | None) -> None:
+        """One closing line for people: how the goal ended, with the plan and the recording."""
+        steps = f"plan {short_id(plan.header.plan_id)}, {len(plan.steps)} steps" if plan is not None else "no plan"
+        match watch.outcome:
+            case "achieved":
+                self.out.say(f"[bold green]goal achieved[/] ({steps})")
+            case "rehearsed":
+                self.out.say(f"[bold green]plan rehearsed[/] ({steps}); nothing was executed")
+            case _:
+                self.out.say(f"[bold red]goal not achieved[/] ({steps}): {self.out.plain(watch.failure or watch.outcome)}")
+
+    def result(self, scenario: Scenario, ok: bool, bus: Bus) -> GoalResult:
+        """The scenario's outcome with its (last) goal's, for ``--json``."""
+        plan = stored_plan(bus, self.watch.plan_id) if self.watch.plan_id else None
+        return GoalResult(command="demo", ok=ok, outcome=self.watch.outcome, scenario=scenario.name,
+                          goal_id=self.goal_id, goal=self.goal, facts=self.watch.facts, plan_id=self.watch.plan_id,
+                          plan=plan, failure=self.failure or self.watch.failure, parse=self.parse,
+                          recording=self.watch.recording)
+
+    def _problem(self, text: str) -> None:
+        """Why the scenario fails, beside what sophia reported."""
+        self.failure = text
+        if not self.out.json_mode:
+            self.out.error(text)
 
     def _after_talos_restart(self, bus: Bus, goal: Goal, outcome: str) -> bool:
         if outcome != "failed":
-            self.out.error("sophia did not report the failure of talos")
+            self._problem("sophia did not report the failure of talos")
             return False
         deadline = time.monotonic() + TALOS_EXIT_TIMEOUT_S
         while any(c.name == "talos" for c in self.supervisor.running_components()):
             if time.monotonic() > deadline:
-                self.out.error(f"talos did not exit within {TALOS_EXIT_TIMEOUT_S:g} s")
+                self._problem(f"talos did not exit within {TALOS_EXIT_TIMEOUT_S:g} s")
                 return False
             time.sleep(0.1)
         self.supervisor.restart_service(service("talos"), bus)
         self.out.say("talos restarted")
-        bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
+        obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
+        commit_observed_state(bus, obs, "demo: the restarted world's state")
         again = self._follow(bus, goal, SCENARIOS["pick-and-place"])
         return again == "achieved"
 

@@ -232,7 +232,8 @@ class SophiaNode(Node):
                 recording.close()
             self.bus.publish(msg.PROGRESS, msg.Progress(
                 goal_id=record.goal_id, stage="recorded",
-                message=f"recording written to {recording.path}" if recording else "no recording was made"))
+                message=f"recording written to {recording.path}" if recording else "no recording was made",
+                recording=str(recording.path) if recording else ""))
 
     def _recording_for(self, goal_id: str) -> GoalRecording | None:
         try:

@@ -105,7 +105,7 @@ def test_plans_are_linked_to_their_goal_by_goal_id():
 def test_a_failed_rehearsal_names_the_step_by_its_typed_fields(fails):
     record, events, _ = run(execute=False, fails=fails)
     imagined = [e for e in events if e.stage == "imagined"]
-    assert imagined and imagined[0].schema == fails and imagined[0].failure.startswith("Collision(")
+    assert imagined and imagined[0].schema == fails and imagined[0].failure.startswith("collided with pillar")
     failed = record.attempts[0].plan.steps[imagined[0].step]
     assert (failed.schema, failed.args) == (imagined[0].schema, imagined[0].args)
     assert record.status == "rehearsed"  # replanned over the waypoint, and that rehearsal succeeded

@@ -31,7 +31,7 @@ from logos_shared.node import Node, run_node
 from logos_shared.world import SceneSpec
 from logos_talos.scenarios import default_scene
 from logos_talos.placement import placement_problems
-from logos_talos.scene_from_graph import graph_scene
+from logos_talos.scene_from_graph import graph_scene, scene_entities
 from logos_talos.skills import NoSkills, check_domain, skills_for
 from logos_talos.world import World
 
@@ -227,7 +227,7 @@ class TalosNode(Node):
             state = world.observe()
         log.info("loaded a scene of %d blocks, %d bins, %d obstacles%s", len(scene.blocks), len(scene.bins),
                  len(scene.obstacles), f"; left out: {'; '.join(ignored)}" if ignored else "")
-        return msg.Observation(state=state, scene=world.scene, ignored=ignored)
+        return msg.Observation(state=state, scene=world.scene, ignored=ignored, entities=scene_entities(world.scene))
 
     def _scene_from_hcg(self) -> tuple[SceneSpec, tuple[str, ...]]:
         try:

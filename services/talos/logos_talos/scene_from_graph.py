@@ -296,3 +296,34 @@ def _camera(e: _Entity, table: TableSpec) -> CameraSpec:
     d = CameraSpec()
     look_at = (table.pose.position[0], table.pose.position[1], table.top_z)
     return CameraSpec(name=e.name, position=e.vector("position", d.position), look_at=look_at)
+
+
+def _colour_name(rgba: Rgba) -> str:
+    """The graph's name of a colour: a known name when ``rgba`` is one, else ``#rrggbb``."""
+    for name, known in COLOURS.items():
+        if all(abs(a - b) < 1e-6 for a, b in zip(known[:3], rgba[:3])):
+            return name
+    return "#" + "".join(f"{round(255 * min(max(c, 0.0), 1.0)):02x}" for c in rgba[:3])
+
+
+def scene_entities(scene: SceneSpec) -> tuple[EntityView, ...]:
+    """The entities of a scene as the graph holds them, the inverse of `graph_scene` (without uuids:
+    the caller keeps those of entities it already has): what `logos scene load` commits to the HCG."""
+
+    def view(name: str, kind: str, position, size=(None, None, None), rgba: Rgba | None = None, **more) -> EntityView:
+        colour = _colour_name(rgba) if rgba is not None else None
+        return EntityView(uuid="", name=name, kind=kind, position=tuple(position), size=tuple(size), colour=colour,
+                          **more)
+
+    table, gripper = scene.table, scene.gripper
+    views = [view(table.name, "Table", table.pose.position, table.size, table.rgba, friction=table.friction[0]),
+             view(gripper.name, "Gripper", gripper.home, friction=gripper.finger_friction[0]),
+             view(HOME, "Pose", gripper.home)]
+    views += [view(b.name, "Block", b.pose.position, b.size, b.rgba, mass=b.mass, friction=b.friction[0])
+              for b in scene.blocks]
+    views += [view(b.name, "Bin", (b.pose.position[0], b.pose.position[1], b.pose.position[2] + b.size[2] / 2),
+                   b.size, b.rgba) for b in scene.bins]
+    views += [view(o.name, "Obstacle", o.pose.position, o.size, o.rgba) for o in scene.obstacles]
+    if scene.camera is not None:
+        views.append(view(scene.camera.name, "Camera", scene.camera.position))
+    return tuple(views)

@@ -154,3 +154,30 @@ def test_a_subtype_of_a_known_concept_counts_as_that_concept(domain):
                 RelRecord("IS_A", cube_concept.uuid, concept(nodes, "Block").uuid))
     scene = scene_from_records(nodes + (cube_concept,), retyped)
     assert "red_block" in {b.name for b in scene.blocks}
+
+
+def test_a_scene_written_as_entities_reads_back_as_the_same_scene(domain):
+    from pathlib import Path
+
+    from logos_shared.world import SceneSpec
+    from logos_talos.scene_from_graph import scene_entities
+
+    path = Path(__file__).resolve().parents[3] / "deploy" / "scenes" / "two_blocks_and_a_wall.toml"
+    scene = World(msgspec.toml.decode(path.read_bytes(), type=SceneSpec)).scene
+    concepts = records.uuids_by_name(domain[0], "Concept")
+    nodes, rels = [n for n in domain[0] if "Concept" in n.labels], [r for r in domain[1] if r.type == "IS_A"]
+    for i, view in enumerate(scene_entities(scene)):
+        node, is_a = records.entity_records(msgspec.structs.replace(view, uuid=f"e{i}"), concepts)
+        nodes.append(node)
+        rels.extend(is_a)
+    again = graph_scene(nodes, rels).scene
+    def bodies(s):  # colours go through #rrggbb: equal to 1/255
+        return {b.name: (b.pose.position, b.size, b.rgba, getattr(b, "mass", None))
+                for b in (*s.blocks, *s.bins, *s.obstacles)}
+
+    read, written = bodies(again), bodies(scene)
+    assert read.keys() == written.keys() == {"red_block", "blue_block", "target_bin", "wall"}
+    for name, (position, size, rgba, mass) in written.items():
+        assert read[name][0] == pytest.approx(position, abs=1e-9) and read[name][1] == pytest.approx(size)
+        assert read[name][2] == pytest.approx(rgba, abs=1 / 255) and read[name][3] == mass
+    assert again.gripper.home == scene.gripper.home and again.table.size == scene.table.size

@@ -137,6 +137,8 @@ class Progress(Message, tag="progress"):
     """Wall time of the HCG commits this stage made (executed steps: the new current states)."""
     queue_position: int | None = None
     """At stage ``queued``: how many goals are ahead of this one."""
+    recording: str = ""
+    """At stage ``recorded``: the path of the goal's Rerun recording (empty when none was made)."""
 
 
 HEALTH = health_endpoint(SERVICE)

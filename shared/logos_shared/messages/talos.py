@@ -17,6 +17,7 @@ import msgspec
 from logos_shared.domain import DomainModel
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
+from logos_shared.records import EntityView
 from logos_shared.world import ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
 
 SERVICE = "talos"
@@ -80,6 +81,8 @@ class Observation(Message, tag="observation"):
     scene: SceneSpec | None = None
     #: one line per graph entity that was not put in the scene, saying why (``LoadScene(from_hcg)``).
     ignored: tuple[str, ...] = ()
+    #: after `LoadScene`: the scene's bodies as the graph's entities (no uuids), for the HCG to hold.
+    entities: tuple[EntityView, ...] = ()
 
 
 class Push(Message, tag="push"):

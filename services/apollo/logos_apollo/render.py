@@ -1,0 +1,96 @@
+"""Progress and results as people read them: a stage column, the text beside it, details indented below.
+
+Everything is decided on the events' typed fields; sophia's message text is shown, never parsed.
+"""
+
+from __future__ import annotations
+
+import textwrap
+from collections.abc import Iterable
+
+from rich.markup import escape
+
+from logos_shared.facts import Fact
+from logos_shared.messages import sophia
+
+STAGE_WIDTH = 10
+INDENT = " " * (STAGE_WIDTH + 3)
+"""Where the lines under a stage start: below its text."""
+WIDTH = 110
+
+STAGE_STYLE = {"failed": "bold red", "mismatch": "yellow", "achieved": "bold green", "imagined": "cyan",
+               "rehearsed": "cyan", "recorded": "dim"}
+
+SHORT_ID = 8
+"""Characters of a plan id shown in tables and progress (any unique prefix is accepted back)."""
+
+
+def short_id(plan_id: str) -> str:
+    return plan_id[:SHORT_ID]
+
+
+def facts_text(facts: Iterable[Fact]) -> str:
+    return ", ".join(map(str, facts)) or "nothing"
+
+
+def seconds(value: float) -> str:
+    """A duration rounded for reading: 0.042 s, 1.3 s, 27 s."""
+    if value < 0.1:
+        return f"{value:.3f} s"
+    if value < 10:
+        return f"{value:.1f} s"
+    return f"{value:.0f} s"
+
+
+def _wrap(text: str) -> list[str]:
+    """A list of facts wrapped to the width below a stage (sophia's sentences are left whole)."""
+    return textwrap.wrap(text, width=WIDTH - len(INDENT), break_on_hyphens=False, break_long_words=False) or [""]
+
+
+def _step(event: sophia.Progress) -> str:
+    return f"step {event.step} {event.schema}({', '.join(event.args)})"
+
+
+def stage_text(event: sophia.Progress) -> tuple[str, list[str]]:
+    """The text beside the stage word and the detail lines below it."""
+    match event.stage:
+        case "queued":
+            ahead = event.queue_position or 0
+            return f"waiting for the world: {ahead} goal{'s' if ahead != 1 else ''} ahead", []
+        case "state":
+            return "current state in the HCG:", _wrap(facts_text(event.facts))
+        case "chain":
+            head, *rest = event.message.splitlines() or [""]
+            return head, rest
+        case "planned":
+            return (f"plan {short_id(event.plan_id)} in {seconds(event.duration_s)}:",
+                    event.message.splitlines())
+        case "imagined":
+            return f"{_step(event)} fails in rehearsal", [event.failure or event.message]
+        case "rehearsed" | "validated":
+            return f"{event.message} ({seconds(event.duration_s)})", []
+        case "executing":
+            return _step(event), []
+        case "executed":
+            done = (f"{_step(event)} done in {seconds(event.duration_s)}" if not event.failure
+                    else f"{_step(event)} failed")
+            details = [f"why: {event.failure}"] if event.failure else []
+            return done, details + _wrap("observed: " + facts_text(event.facts))
+        case "mismatch":
+            return "the observed state differs from what the plan caused", event.message.splitlines()
+        case "achieved":
+            return "the physics shows the goal", _wrap("observed: " + facts_text(event.facts))
+        case "recorded":
+            return event.recording or "no recording was made", []
+        case _:
+            head, *rest = event.message.splitlines() or [""]
+            return head, rest
+
+
+def progress_lines(event: sophia.Progress) -> list[str]:
+    """One event as rich-markup lines: the stage right-aligned in its column, details indented."""
+    head, details = stage_text(event)
+    colour = STAGE_STYLE.get(event.stage, "white")
+    lines = [f"[{colour}]{event.stage:>{STAGE_WIDTH}}[/]  {escape(head)}"]
+    lines.extend(INDENT + escape(line) for line in details)
+    return lines
