@@ -109,6 +109,32 @@ def assert_resting_in_the_bin(bus: Bus, block: str = "red_block", bin_name: str 
     assert not [f for f in current if f.predicate in ("on", "holding")], current
 
 
+def assert_recording_moves(path: str) -> None:
+    """The goal's recording: the rehearsal and the execution frame by frame on their own timelines, with
+    every body (table, bin, blocks, fingers), the gripper's path, each step's span, the plan graph and a
+    blueprint."""
+    from collections import Counter
+
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    assert reader.blueprints() and len(reader.recordings()) == 1
+    rows: Counter = Counter()
+    for chunk in reader.stream():
+        for timeline in [t for t in chunk.timeline_names if t != "log_time"] or ["static"]:
+            rows[(chunk.entity_path, timeline)] += chunk.num_rows
+    executed = rows[("/world/bodies/red_block", "execution")]
+    assert executed > 200, rows  # four steps of several simulated seconds, a frame every 20 ms
+    rehearsed = [n for (entity, timeline), n in rows.items()
+                 if timeline == "rehearsal" and entity.endswith("/bodies/gripper_right_finger")]
+    assert rehearsed and rehearsed[0] > 200, rows
+    for body in ("table", "target_bin", "red_block", "blue_block", "gripper", "gripper_left_finger"):
+        assert rows[(f"/world/bodies/{body}", "static")] >= 1, (body, rows)
+    assert rows[("/world/gripper_path", "execution")] == executed
+    assert rows[("/world/steps", "execution")] == 8  # four steps, each its start and its end
+    assert any(entity.startswith("/plans/") for entity, _ in rows)
+
+
 def assert_nothing_running(env) -> None:
     assert query(env, "MATCH (n) WHERE n.status = 'running' RETURN count(n)") == [[0]]
 
@@ -133,6 +159,7 @@ def test_pick_and_place_demo(user, stack_config):
     assert f"rerun {recording}" in out
     verify = subprocess.run([str(RERUN), "rrd", "verify", recording], capture_output=True, text=True)
     assert verify.returncode == 0, verify.stderr
+    assert_recording_moves(recording)
     states = query(user, "MATCH (:Entity {name: 'red_block'})-[:HAS_STATE {current: true}]->(s) RETURN s.name")
     assert sorted(row[0] for row in states) == ["clear(red_block)", "in(red_block, target_bin)"]
     done = query(user, "MATCH (p:Plan {status: 'done'})-[:HAS_STEP]->(s) RETURN s.status")
@@ -146,6 +173,8 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     result = logos(user, "demo", "--scenario", "obstacle")
     out = result.stdout
     assert result.returncode == 0, out + result.stderr
+    # a later demo starts from the new world: the block of the last one is no longer in the bin
+    assert "holds already" not in out and "on(red_block, table)" in out[:out.index(" planned ")]
     assert re.search(r"step \d MoveToPlace\(.*\) fails in rehearsal\n\s+collided with pillar at \(", out), out
     assert "MoveToPlaceViaWaypoint" in out and "goal achieved" in out
     failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "

@@ -326,6 +326,37 @@ class InvalidStep(Failure, tag="invalid_step"):
 AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, StepTimeout, UnknownEntity, InvalidStep]
 
 
+class BodyBox(msgspec.Struct, frozen=True, array_like=True):
+    """One box of a body's shape, in the body's own frame."""
+
+    half_size: Vec3
+    center: Vec3
+    quaternion: Quat
+    rgba: Rgba
+
+
+class BodyShape(msgspec.Struct, frozen=True):
+    """A body as a viewer draws it: its boxes, and where it stands when it does not move."""
+
+    name: str
+    boxes: tuple[BodyBox, ...]
+    moving: bool
+    pose: BodyPose
+
+
+class Motion(msgspec.Struct, frozen=True):
+    """How the world moved during a step: the moving bodies' poses sampled over simulated time."""
+
+    bodies: tuple[str, ...]
+    """The moving bodies, in the order of each frame's poses."""
+    times: tuple[float, ...]
+    frames: tuple[tuple[BodyPose, ...], ...]
+    tool: tuple[Vec3, ...] = ()
+    """The gripper's tool point at each frame: its path."""
+    shapes: tuple[BodyShape, ...] = ()
+    """Every body of the scene (the same for every step of a scene)."""
+
+
 class StepOutcome(msgspec.Struct, frozen=True):
     step: Step
     success: bool
@@ -333,6 +364,8 @@ class StepOutcome(msgspec.Struct, frozen=True):
     observed: ObservedState
     #: simulated seconds the step took.
     sim_duration: float
+    motion: Motion | None = None
+    """The step's motion, when the request asked for it (``Execute.motion`` / ``Simulate.motion``)."""
 
 
 class RolloutResult(msgspec.Struct, frozen=True):

@@ -36,7 +36,7 @@ from logos_sophia.planning import (
     pddl,
     solve,
 )
-from logos_sophia.recording import GoalRecording
+from logos_sophia.recording import WORLD, GoalRecording, rehearsal_branch
 
 log = logging.getLogger("logos.sophia")
 
@@ -79,27 +79,39 @@ class BusGraph:
 
 
 class BusWorld:
-    """Talos over the bus; every observed state also goes to the goal's recording."""
+    """Talos over the bus; with a recording, every step's motion and span also go to the goal's recording."""
 
     def __init__(self, node: SophiaNode, recording: GoalRecording | None) -> None:
         self._bus = node.bus
         self._recording = recording
 
     def observe(self) -> ObservedState:
-        return self._bus.call(talos.OBSERVE, talos.Observe(), timeout=PHYSICS_TIMEOUT_S).state
+        state = self._bus.call(talos.OBSERVE, talos.Observe(), timeout=PHYSICS_TIMEOUT_S).state
+        if self._recording is not None:
+            self._recording.seen(state.time)
+        return state
 
     def simulate(self, steps: Sequence[Step], rollout_id: str) -> RolloutResult:
-        result = self._bus.call(talos.SIMULATE, talos.Simulate(steps=tuple(steps), rollout_id=rollout_id),
+        recording = self._recording
+        result = self._bus.call(talos.SIMULATE, talos.Simulate(steps=tuple(steps), rollout_id=rollout_id,
+                                                               motion=recording is not None),
                                 timeout=PHYSICS_TIMEOUT_S).result
-        if self._recording is not None:
-            for outcome in result.outcomes:
-                self._recording.state(f"imagined/{rollout_id[:8]}", outcome.observed)
+        if recording is not None:
+            branch = rehearsal_branch(rollout_id)
+            for index, outcome in enumerate(result.outcomes):
+                if outcome.motion is not None:
+                    recording.motion(branch, outcome.motion)
+                recording.step(branch, outcome, index)
         return result
 
     def execute(self, step: Step) -> StepOutcome:
-        outcome = self._bus.call(talos.EXECUTE, talos.Execute(step=step), timeout=PHYSICS_TIMEOUT_S).outcome
-        if self._recording is not None:
-            self._recording.state("world", outcome.observed)
+        recording = self._recording
+        outcome = self._bus.call(talos.EXECUTE, talos.Execute(step=step, motion=recording is not None),
+                                 timeout=PHYSICS_TIMEOUT_S).outcome
+        if recording is not None:
+            if outcome.motion is not None:
+                recording.motion(WORLD, outcome.motion)
+            recording.step(WORLD, outcome)
         return outcome
 
 
@@ -213,6 +225,8 @@ class SophiaNode(Node):
 
         def publish(event: msg.Progress) -> None:
             if recording is not None:
+                if event.stage == "planned" and record.attempts:
+                    recording.plan(event.plan_id, record.attempts[-1].plan)
                 recording.progress(event)
             self.bus.publish(msg.PROGRESS, event)
 
@@ -226,8 +240,6 @@ class SophiaNode(Node):
         finally:
             for attempt in record.attempts:
                 self.plans[attempt.plan_id] = attempt.plan
-                if recording is not None:
-                    recording.plan(attempt.plan_id, attempt.plan)
             if recording is not None:
                 recording.close()
             self.bus.publish(msg.PROGRESS, msg.Progress(
@@ -236,17 +248,13 @@ class SophiaNode(Node):
                 recording=str(recording.path) if recording else ""))
 
     def _recording_for(self, goal_id: str) -> GoalRecording | None:
-        try:
-            reply = self.bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
-            entities = records.entities(reply.nodes, reply.rels)
-        except Exception:
-            log.exception("no entity geometry for the recording")
-            return None
-        sizes = {e.name: e.size for e in entities if None not in e.size}
-        colours = {e.name: e.colour or "" for e in entities if None not in e.size}
         stamp = datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%S")
         path = self.config.home_path / "recordings" / f"goal-{stamp}-{goal_id[:8]}.rrd"
-        return GoalRecording(path, goal_id, sizes, colours)
+        try:
+            return GoalRecording(path, goal_id)
+        except Exception:
+            log.exception("cannot record goal %s; going on without a recording", goal_id)
+            return None
 
     def get_goal(self, req: msg.GetGoal) -> msg.GoalReport:
         record = self.goals.get(req.goal_id)

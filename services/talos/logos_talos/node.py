@@ -28,7 +28,8 @@ from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
-from logos_shared.world import SceneSpec
+from logos_shared.world import RolloutResult, SceneSpec
+from logos_talos.motion import MotionSampler
 from logos_talos.scenarios import default_scene
 from logos_talos.placement import placement_problems
 from logos_talos.scene_from_graph import graph_scene, scene_entities
@@ -137,7 +138,10 @@ class TalosNode(Node):
         with self._lock:
             self._up()
             recorder = self._recording()
-            outcome = self.world.execute(req.step, recorder=recorder)
+            sampler = self._sampler() if req.motion else None
+            outcome = self.world.execute(req.step, recorder=recorder, tick=sampler.tick if sampler else None)
+            if sampler is not None:
+                outcome = msgspec.structs.replace(outcome, motion=sampler.cut(float("-inf"), float("inf")))
             armed = self._armed
             if armed is not None and armed.after.matches(req.step):
                 self._armed = None
@@ -147,6 +151,12 @@ class TalosNode(Node):
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
                 state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
         return msg.Executed(outcome=outcome)
+
+    def _sampler(self) -> MotionSampler:
+        """Frames of the world from now on (the first one now), for a step's `Motion`."""
+        sampler = MotionSampler(self.world.layout)
+        sampler.sample(self.world.data)
+        return sampler
 
     def _fire(self, armed: msg.Disturb, outcome, recorder):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
@@ -186,7 +196,11 @@ class TalosNode(Node):
             self._up()
             recorder = self._recording()
             rollout_id = req.rollout_id or f"r{next(self._rollouts)}"
-            result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id)
+            sampler = self._sampler() if req.motion else None
+            result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id,
+                                         tick=sampler.tick if sampler else None)
+            if sampler is not None:
+                result = _with_motion(result, sampler)
             self._flush(recorder)
             if result.outcomes:
                 last = result.outcomes[-1]
@@ -273,6 +287,16 @@ class TalosNode(Node):
             self._flush(recorder)
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
         return msg.Observation(state=state)
+
+
+def _with_motion(result: RolloutResult, sampler: MotionSampler) -> RolloutResult:
+    """The rollout with each step's frames: from the end of the step before it to its own end."""
+    outcomes, start = [], float("-inf")
+    for outcome in result.outcomes:
+        end = outcome.observed.time
+        outcomes.append(msgspec.structs.replace(outcome, motion=sampler.cut(start, end)))
+        start = end
+    return msgspec.structs.replace(result, outcomes=tuple(outcomes))
 
 
 def main() -> int:

@@ -34,6 +34,8 @@ class Execute(Message, tag="execute"):
     """Run one grounded step on the real (simulated) world."""
 
     step: Step
+    motion: bool = False
+    """Return the step's motion (`Motion`: frames at talos's frame rate), for a recording."""
 
 
 class Executed(Message, tag="executed"):
@@ -49,6 +51,8 @@ class Simulate(Message, tag="simulate"):
 
     steps: tuple[Step, ...]
     rollout_id: str = ""
+    motion: bool = False
+    """Return each step's motion (`Motion`: frames at talos's frame rate), for a recording."""
 
 
 class Simulated(Message, tag="simulated"):
