@@ -1,12 +1,10 @@
-"""`logos demo`: the pick-and-place scenarios end to end, through all six processes."""
+"""`logos demo`: a domain's scenarios (`logos_shared.scenarios`) end to end, through all six processes."""
 
 from __future__ import annotations
 
-import dataclasses
 import time
-from dataclasses import dataclass
 
-from logos_apollo.client import GoalFollower, GoalWatch, parse_goal, stored_plan
+from logos_apollo.client import GoalFollower, GoalWatch, stored_plan
 from logos_apollo.domains import load_checked
 from logos_apollo.output import Output
 from logos_apollo.render import progress_lines, short_id
@@ -22,63 +20,12 @@ from logos_shared.graph import GraphChange
 from logos_shared.messages import hcg_store as hcg
 from logos_shared.messages import hermes, sophia, talos
 from logos_shared.records import StoredPlan
+from logos_shared.scenarios import Scenario, all_scenarios
 from logos_shared.topology import service
 from logos_shared.world import Step
 
-PILLAR = records.EntityView(
-    uuid="6f1d2c3b-4a5e-4f60-8b7c-9d0e1f2a3b4c", name="pillar", kind="Obstacle",
-    description="A tall pillar standing between the red block and the bin.",
-    position=(0.025, -0.025, 0.525), size=(0.08, 0.08, 0.25), colour="grey",
-)
-"""The obstacle of the obstacle scenario."""
-
 GOAL_TIMEOUT_S = 120.0
 TALOS_EXIT_TIMEOUT_S = 30.0
-
-
-@dataclass
-class Scenario:
-    name: str
-    summary: str
-    request: str
-    formal: str
-    expect_achieved: bool = True
-    disturbance: talos.Disturb | None = None
-    """Armed in talos before the goal: it fires right after the step it names, whatever the timing."""
-    domain: str = "pick_and_place"
-    setup: str = ""
-    """A formal goal achieved first, through the physics (the start the scenario needs: a tower to take apart)."""
-    expect: str = ""
-    """Formal facts talos's observation must show at the end, beside sophia's "achieved"."""
-
-
-REACHED_RED_BLOCK = talos.AfterStep(schema="MoveToPreGrasp", with_args=("red_block",))
-"""The step after which the gripper is at the red block."""
-
-
-SCENARIOS = {
-    s.name: s for s in (
-        Scenario("pick-and-place", "the seed scenario", "put the red block in the bin", "in(red_block, target_bin)"),
-        Scenario("obstacle", "a tall obstacle between block and bin: the direct move collides in rehearsal",
-                 "put the red block in the bin", "in(red_block, target_bin)"),
-        Scenario("surprise", "the block is pushed elsewhere on the table when the gripper has reached it",
-                 "put the red block in the bin", "in(red_block, target_bin)",
-                 disturbance=talos.Disturb(after=REACHED_RED_BLOCK,
-                                           push=talos.Push(body="red_block", displacement=(0.12, 0.0)))),
-        Scenario("tower", "the Sussman anomaly: with the green block on the red one, build red on blue on green",
-                 "put the red block on the blue block and the blue block on the green block",
-                 "on(red_block, blue_block); on(blue_block, green_block)",
-                 setup="on(green_block, red_block)", expect="on(red_block, blue_block); on(blue_block, green_block)"),
-        Scenario("fill-bin", "every block into the bin, side by side", "put all the blocks in the bin",
-                 "in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)",
-                 expect="in(red_block, target_bin); in(blue_block, target_bin); in(green_block, target_bin)"),
-        Scenario("impossible", "a goal no process can cause", "put the table in the bin",
-                 "in(table, target_bin)", expect_achieved=False),
-        Scenario("service-down", "talos stops mid-plan, then comes back", "put the red block in the bin",
-                 "in(red_block, target_bin)", expect_achieved=False,
-                 disturbance=talos.Disturb(after=talos.AfterStep(), stop=True)),
-    )
-}
 
 
 class Demo:
@@ -113,28 +60,45 @@ class Demo:
         self.out.event(loaded.reply)
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
-        self._set_obstacle(bus, scenario.name == "obstacle", loaded.change)
+        self._set_entities(bus, scenario, loaded.change)
+        self._load_world(bus, "demo: the new world's state")
+
+    def _load_world(self, bus: Bus, reason: str) -> None:
+        """talos builds the world from the HCG, and what it observes becomes the HCG's current state
+        (the facts a goal before left current do not hold in a world built anew)."""
         obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
         self.out.event(obs)
         self.out.say("talos built the world from the HCG: " + ", ".join(sorted(obs.state.poses)))
-        moved = commit_observed_state(bus, obs, "demo: the new world's state")
+        moved = commit_observed_state(bus, obs, reason)
         if isinstance(moved, hcg.Rejected):
             raise LogosError(f"the HCG rejected the new world's state: {moved.violations[0].message}")
 
-    def _set_obstacle(self, bus: Bus, present: bool, domain: GraphChange) -> None:
-        wall, is_a = records.entity_records(PILLAR, records.uuids_by_name(domain.upsert_nodes, "Concept"))
-        if present:
-            change = GraphChange(upsert_nodes=(wall,), upsert_rels=is_a)
-            self.out.say("placed a 25 cm pillar between the red block and the bin")
-        else:
+    def _set_entities(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
+        """Add the scenario's own bodies to the HCG, and remove those other scenarios added."""
+        concepts = records.uuids_by_name(domain.upsert_nodes, "Concept")
+        wanted = {e.uuid for e in scenario.entities}
+        others = {e.uuid: e for s in all_scenarios().values() for e in s.entities if e.uuid not in wanted}
+        nodes, rels = [], []
+        for entity in scenario.entities:
+            node, is_a = records.entity_records(entity, concepts)
+            nodes.append(node)
+            rels += is_a
+            self.out.say(f"placed {entity.name}: {entity.description}")
+        stale, stale_rels = [], []
+        for uuid, entity in others.items():
             try:
-                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=PILLAR.uuid))
+                bus.call(hcg.GET_NODE, hcg.GetNode(uuid=uuid))
             except LogosError:
-                return
-            change = GraphChange(delete_nodes=(PILLAR.uuid,), delete_rels=is_a)
-        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason="demo: obstacle"), timeout=30)
+                continue
+            stale.append(uuid)
+            stale_rels += records.entity_records(entity, concepts)[1]
+        if not nodes and not stale:
+            return
+        change = GraphChange(upsert_nodes=tuple(nodes), upsert_rels=tuple(rels), delete_nodes=tuple(stale),
+                             delete_rels=tuple(stale_rels))
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
         if isinstance(reply, hcg.Rejected):
-            raise LogosError(f"the obstacle change was rejected: {reply.violations[0].message}")
+            raise LogosError(f"the scenario's bodies were rejected: {reply.violations[0].message}")
 
     def goal_for(self, bus: Bus, scenario: Scenario) -> Goal:
         if self.use_language and bus.alive("hermes"):
@@ -144,8 +108,8 @@ class Demo:
             self.parse = understood.reply
             if understood.goal is not None:
                 return understood.goal
-        self.out.say(f"{'goal':>10}  {scenario.formal} (formal)")
-        return parse_goal(scenario.formal)
+        self.out.say(f"{'goal':>10}  {scenario.goal} (formal)")
+        return scenario.goal
 
     # running -----------------------------------------------------------------------------------
     def run(self, scenario: Scenario) -> GoalResult:
@@ -157,47 +121,70 @@ class Demo:
 
     def _run(self, bus: Bus, scenario: Scenario) -> bool:
         self.prepare(bus, scenario)
-        if scenario.setup and not self._set_up(bus, scenario):
-            return False
+        for setup in scenario.setup:
+            if not self._set_up(bus, setup):
+                return False
         self.out.say(f'[bold]scenario {scenario.name}[/]: {scenario.summary}')
         self.out.say(f'request: "{scenario.request}"')
         goal = self.goal = self.goal_for(bus, scenario)
-        if scenario.disturbance is not None:
-            bus.call(talos.DISTURB, scenario.disturbance, timeout=30)
-        outcome = self._follow(bus, goal, scenario)
-        if scenario.name == "service-down":
-            return self._after_talos_restart(bus, goal, outcome)
-        if not scenario.expect_achieved:
+        disturbance = scenario.disturbance
+        if disturbance is not None:
+            bus.call(talos.DISTURB, disturbance, timeout=30)
+        outcome = self._follow(bus, goal, scenario.request, disturbance)
+        if disturbance is not None and disturbance.stop:
+            if not self._after_talos_restart(bus, outcome):
+                return False
+            outcome = self._follow(bus, goal, scenario.request)
+        if not scenario.expect.achieved:
             return outcome == "failed"
-        return outcome == "achieved" and self._physics_shows(bus, scenario.expect)
+        return outcome == "achieved" and self._physics_shows(bus, scenario)
 
-    def _set_up(self, bus: Bus, scenario: Scenario) -> bool:
-        """Achieve the scenario's starting state through the physics."""
-        self.out.say(f"[bold]setting up[/]: {scenario.setup}")
-        setup = dataclasses.replace(scenario, request=scenario.setup, disturbance=None)
-        if self._follow(bus, parse_goal(scenario.setup), setup) != "achieved":
-            self._problem(f"the set-up {scenario.setup} was not achieved")
+    def result(self, scenario: Scenario, ok: bool, bus: Bus) -> GoalResult:
+        """The scenario's outcome with its (last) goal's, for ``--json``."""
+        plan = stored_plan(bus, self.watch.plan_id) if self.watch.plan_id else None
+        return GoalResult(command="demo", ok=ok, outcome=self.watch.outcome, scenario=scenario.name,
+                          goal_id=self.goal_id, goal=self.goal, facts=self.watch.facts, plan_id=self.watch.plan_id,
+                          plan=plan, failure=self.failure or self.watch.failure, parse=self.parse,
+                          recording=self.watch.recording)
+
+    def _problem(self, text: str) -> None:
+        """Why the scenario fails, beside what sophia reported."""
+        self.failure = text
+        if not self.out.json_mode:
+            self.out.error(text)
+
+    def _set_up(self, bus: Bus, setup: Goal) -> bool:
+        """Achieve one of the scenario's starting states through the physics."""
+        self.out.say(f"[bold]setting up[/]: {setup}")
+        if self._follow(bus, setup, str(setup)) != "achieved":
+            self._problem(f"the set-up {setup} was not achieved")
             return False
-        return self._physics_shows(bus, scenario.setup)
+        return self._shows(bus, setup.facts, {})
 
-    def _physics_shows(self, bus: Bus, expect: str) -> bool:
-        """Talos's observation holds every fact of ``expect`` (nothing to check when empty)."""
-        if not expect:
+    def _physics_shows(self, bus: Bus, scenario: Scenario) -> bool:
+        return self._shows(bus, scenario.expect.facts, scenario.expect.joints)
+
+    def _shows(self, bus: Bus, facts, joints) -> bool:
+        """Talos's observation holds every fact and has every joint in its range."""
+        if not facts and not joints:
             return True
-        observed = set(bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state.facts)
-        missing = [f for f in parse_goal(expect).facts if f not in observed]
+        state = bus.call(talos.OBSERVE, talos.Observe(), timeout=30).state
+        missing = [str(f) for f in facts if f not in state.facts]
+        missing += [f"{name} in [{r.min}, {r.max}] (it is at {state.joints.get(name)})"
+                    for name, r in joints.items() if name not in state.joints or not r.holds(state.joints[name])]
         if missing:
-            self._problem("the physics does not show " + ", ".join(map(str, missing)))
+            self._problem("the physics does not show " + ", ".join(missing))
             return False
-        self.out.say("the physics shows " + ", ".join(map(str, parse_goal(expect).facts)))
+        shown = [*map(str, facts), *(f"{name} at {state.joints[name]:.3f}" for name in joints)]
+        self.out.say("the physics shows " + ", ".join(shown))
         return True
 
-    def _follow(self, bus: Bus, goal: Goal, scenario: Scenario) -> str:
+    def _follow(self, bus: Bus, goal: Goal, request: str, disturbance: talos.Disturb | None = None) -> str:
         """Achieve ``goal``, showing its progress; its outcome (``achieved`` or ``failed``)."""
-        disturbance, fired = scenario.disturbance, False
+        fired = False
         self.watch = GoalWatch()
         with GoalFollower(bus) as follower:
-            self.goal_id = follower.achieve(goal, request=scenario.request)
+            self.goal_id = follower.achieve(goal, request=request)
             self.out.event(follower.accepted)
             for event in follower.events(GOAL_TIMEOUT_S):
                 self.watch.see(event)
@@ -228,7 +215,7 @@ class Demo:
             self.out.say(line)
 
     def summary(self, watch: GoalWatch, plan: StoredPlan | None) -> None:
-        """One closing line for people: how the goal ended, with the plan and the recording."""
+        """One closing line for people: how the goal ended, with the plan."""
         steps = f"plan {short_id(plan.header.plan_id)}, {len(plan.steps)} steps" if plan is not None else "no plan"
         match watch.outcome:
             case "achieved":
@@ -238,21 +225,9 @@ class Demo:
             case _:
                 self.out.say(f"[bold red]goal not achieved[/] ({steps}): {self.out.plain(watch.failure or watch.outcome)}")
 
-    def result(self, scenario: Scenario, ok: bool, bus: Bus) -> GoalResult:
-        """The scenario's outcome with its (last) goal's, for ``--json``."""
-        plan = stored_plan(bus, self.watch.plan_id) if self.watch.plan_id else None
-        return GoalResult(command="demo", ok=ok, outcome=self.watch.outcome, scenario=scenario.name,
-                          goal_id=self.goal_id, goal=self.goal, facts=self.watch.facts, plan_id=self.watch.plan_id,
-                          plan=plan, failure=self.failure or self.watch.failure, parse=self.parse,
-                          recording=self.watch.recording)
-
-    def _problem(self, text: str) -> None:
-        """Why the scenario fails, beside what sophia reported."""
-        self.failure = text
-        if not self.out.json_mode:
-            self.out.error(text)
-
-    def _after_talos_restart(self, bus: Bus, goal: Goal, outcome: str) -> bool:
+    def _after_talos_restart(self, bus: Bus, outcome: str) -> bool:
+        """Talos stopped mid-plan: sophia must have reported the goal failed; then talos is restarted and
+        rebuilds the world from the HCG."""
         if outcome != "failed":
             self._problem("sophia did not report the failure of talos")
             return False
@@ -264,10 +239,8 @@ class Demo:
             time.sleep(0.1)
         self.supervisor.restart_service(service("talos"), bus)
         self.out.say("talos restarted")
-        obs = bus.call(talos.LOAD_SCENE, talos.LoadScene(from_hcg=True), timeout=60)
-        commit_observed_state(bus, obs, "demo: the restarted world's state")
-        again = self._follow(bus, goal, SCENARIOS["pick-and-place"])
-        return again == "achieved"
+        self._load_world(bus, "demo: the restarted world's state")
+        return True
 
 
 def _after(step: talos.AfterStep, event: sophia.Progress) -> bool:
