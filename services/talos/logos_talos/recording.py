@@ -14,6 +14,7 @@ import numpy as np
 import rerun as rr
 
 from logos_shared.world import StepOutcome
+from logos_talos.motion import shapes
 from logos_talos.sensing import Layout
 
 TIMELINE = "sim"
@@ -60,31 +61,27 @@ class Recorder:
 
     def _describe(self, layout: Layout, prefix: str) -> list[int]:
         """Log the bodies' geometry once per prefix (static); return the ids of moving bodies."""
-        m = layout.model
+        first = prefix not in self._described
         moving = []
-        for body in range(1, m.nbody):
-            geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] == body and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
-            if not geoms:
-                continue
-            name = m.body(body).name
-            if prefix not in self._described:
+        for shape in shapes(layout):
+            if first:
                 self._log(
-                    f"{prefix}/bodies/{name}",
+                    f"{prefix}/bodies/{shape.name}",
                     rr.Boxes3D(
-                        half_sizes=[m.geom_size[g].tolist() for g in geoms],
-                        centers=[m.geom_pos[g].tolist() for g in geoms],
-                        quaternions=[rr.Quaternion(xyzw=_xyzw(m.geom_quat[g])) for g in geoms],
-                        colors=[_rgba8(m.geom_rgba[g]) for g in geoms],
+                        half_sizes=[b.half_size for b in shape.boxes],
+                        centers=[b.center for b in shape.boxes],
+                        quaternions=[rr.Quaternion(xyzw=_xyzw(b.quaternion)) for b in shape.boxes],
+                        colors=[_rgba8(b.rgba) for b in shape.boxes],
                         fill_mode="solid",
                     ),
                     static=True,
                 )
-            if m.body_weldid[body] != 0:  # moves relative to the world
-                moving.append(body)
-            elif prefix not in self._described:
+            if shape.moving:
+                moving.append(layout.model.body(shape.name).id)
+            elif first:
                 self._log(
-                    f"{prefix}/bodies/{name}",
-                    rr.Transform3D(translation=m.body_pos[body].tolist(), quaternion=rr.Quaternion(xyzw=_xyzw(m.body_quat[body]))),
+                    f"{prefix}/bodies/{shape.name}",
+                    rr.Transform3D(translation=shape.pose.position, quaternion=rr.Quaternion(xyzw=_xyzw(shape.pose.quaternion))),
                     static=True,
                 )
         self._described.add(prefix)
