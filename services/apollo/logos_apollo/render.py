@@ -5,7 +5,6 @@ Everything is decided on the events' typed fields; sophia's message text is show
 
 from __future__ import annotations
 
-import textwrap
 from collections.abc import Iterable
 
 from rich.markup import escape
@@ -14,8 +13,8 @@ from logos_shared.facts import Fact
 from logos_shared.messages import sophia
 
 STAGE_WIDTH = 10
-INDENT = " " * (STAGE_WIDTH + 3)
-"""Where the lines under a stage start: below its text."""
+INDENT = " " * (STAGE_WIDTH + 4)
+"""Where the lines under a stage start: two columns in from its text."""
 WIDTH = 110
 
 STAGE_STYLE = {"failed": "bold red", "mismatch": "yellow", "achieved": "bold green", "imagined": "cyan",
@@ -29,10 +28,6 @@ def short_id(plan_id: str) -> str:
     return plan_id[:SHORT_ID]
 
 
-def facts_text(facts: Iterable[Fact]) -> str:
-    return ", ".join(map(str, facts)) or "nothing"
-
-
 def seconds(value: float) -> str:
     """A duration rounded for reading: 0.042 s, 1.3 s, 27 s."""
     if value < 0.1:
@@ -42,9 +37,20 @@ def seconds(value: float) -> str:
     return f"{value:.0f} s"
 
 
-def _wrap(text: str) -> list[str]:
-    """A list of facts wrapped to the width below a stage (sophia's sentences are left whole)."""
-    return textwrap.wrap(text, width=WIDTH - len(INDENT), break_on_hyphens=False, break_long_words=False) or [""]
+def _facts(label: str, facts: Iterable[Fact]) -> list[str]:
+    """``label`` and the facts, as lines that fit below a stage; a fact is never split across lines
+    (sophia's sentences are left whole)."""
+    width = WIDTH - len(INDENT)
+    lines, line = [], label
+    for fact in facts:
+        item = str(fact) + ","
+        if line and len(line) + 1 + len(item) > width and line != label:
+            lines.append(line)
+            line = item
+        else:
+            line = f"{line} {item}" if line else item
+    lines.append(line.rstrip(",") if line != label else f"{label} nothing".strip())
+    return lines
 
 
 def _step(event: sophia.Progress) -> str:
@@ -58,7 +64,7 @@ def stage_text(event: sophia.Progress) -> tuple[str, list[str]]:
             ahead = event.queue_position or 0
             return f"waiting for the world: {ahead} goal{'s' if ahead != 1 else ''} ahead", []
         case "state":
-            return "current state in the HCG:", _wrap(facts_text(event.facts))
+            return "current state in the HCG:", _facts("", event.facts)
         case "chain":
             head, *rest = event.message.splitlines() or [""]
             return head, rest
@@ -68,18 +74,18 @@ def stage_text(event: sophia.Progress) -> tuple[str, list[str]]:
         case "imagined":
             return f"{_step(event)} fails in rehearsal", [event.failure or event.message]
         case "rehearsed" | "validated":
-            return f"{event.message} ({seconds(event.duration_s)})", []
+            return f"{event.message}; {seconds(event.duration_s)}", []
         case "executing":
             return _step(event), []
         case "executed":
             done = (f"{_step(event)} done in {seconds(event.duration_s)}" if not event.failure
                     else f"{_step(event)} failed")
             details = [f"why: {event.failure}"] if event.failure else []
-            return done, details + _wrap("observed: " + facts_text(event.facts))
+            return done, details + _facts("observed:", event.facts)
         case "mismatch":
             return "the observed state differs from what the plan caused", event.message.splitlines()
         case "achieved":
-            return "the physics shows the goal", _wrap("observed: " + facts_text(event.facts))
+            return "the physics shows the goal", _facts("observed:", event.facts)
         case "recorded":
             return event.recording or "no recording was made", []
         case _:

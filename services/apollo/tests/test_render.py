@@ -94,3 +94,11 @@ def test_a_plan_id_is_taken_by_any_unique_prefix_and_an_ambiguous_one_names_the_
     assert "3f2a9c1e-aaaa" in ambiguous.value.message and "3f2b0000-bbbb" in ambiguous.value.message
     with pytest.raises(NotFound, match="logos plans"):
         match_prefix("ffff", ids)
+
+
+def test_a_long_list_of_facts_wraps_between_facts_never_inside_one():
+    many = tuple(Fact("on", (f"block_{i}", "table")) for i in range(12))
+    lines = plain(progress_lines(event("state", facts=many)))[1:]
+    assert len(lines) > 1 and all(line.startswith(INDENT) for line in lines)
+    assert " ".join(line.strip() for line in lines) == ", ".join(map(str, many))
+    assert all(line.endswith("),") for line in lines[:-1]) and lines[-1].endswith(")")
