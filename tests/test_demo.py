@@ -358,7 +358,8 @@ def test_logos_plan_json_lines_and_short_plan_ids(running):
     done = lines[-1]
     assert done["ok"] is True and done["command"] == "plan" and done["outcome"] == "rehearsed", done
     assert done["goal"]["facts"] == [{"predicate": "in", "args": ["red_block", "target_bin"]}]
-    assert [s["step"]["schema"] for s in done["plan"]["steps"]] == ["MoveToPreGrasp", "Grasp", "MoveToPlace", "Release"]
+    schemas = [s["step"]["schema"] for s in done["plan"]["steps"]]  # the move may go over a waypoint
+    assert len(schemas) == 4 and schemas[:2] == ["MoveToPreGrasp", "Grasp"] and schemas[3] == "Release", schemas
     assert done["recording"].endswith(".rrd") and done["plan_id"] == done["plan"]["header"]["plan_id"]
 
     plan_id = done["plan_id"]

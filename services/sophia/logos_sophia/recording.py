@@ -118,8 +118,9 @@ class GoalRecording:
         rr = self._rr
         if index is None:
             index = self._steps[branch] = self._steps.get(branch, -1) + 1
-        end = outcome.observed.time
-        start = end - outcome.sim_duration
+        end = outcome.observed.time  # after a disturbance that followed the step, its end
+        moved = outcome.motion.times if outcome.motion is not None else ()
+        start = moved[0] if moved else end - outcome.sim_duration
         name = f"step {index} {outcome.step.schema}({', '.join(outcome.step.args)})"
         facts = ", ".join(map(str, outcome.observed.facts))
         with self._lock:

@@ -35,7 +35,7 @@ from logos_talos.placement import placement_problems
 from logos_talos.scene_from_graph import graph_scene, scene_entities
 from logos_talos.sensing import body_poses
 from logos_talos.skills import NoSkills, check_domain, skills_for
-from logos_talos.world import World
+from logos_talos.world import World, each_tick
 
 if TYPE_CHECKING:
     from logos_talos.recording import Recorder
@@ -141,15 +141,14 @@ class TalosNode(Node):
             self._up()
             recorder = self._recording()
             sampler = self._sampler() if req.motion else None
-            frames = self._frames(req.step)
-            outcome = self.world.execute(req.step, recorder=recorder,
-                                         tick=_each(frames, sampler.tick) if sampler is not None else frames)
-            if sampler is not None:
-                outcome = msgspec.structs.replace(outcome, motion=sampler.cut(float("-inf"), float("inf")))
+            tick = each_tick(self._frames(req.step), sampler.tick if sampler is not None else None)
+            outcome = self.world.execute(req.step, recorder=recorder, tick=tick)
             armed = self._armed
             if armed is not None and armed.after.matches(req.step):
                 self._armed = None
-                outcome = self._fire(armed, outcome, recorder)
+                outcome = self._fire(armed, outcome, recorder, tick)
+            if sampler is not None:  # the step's frames, and those of a push right after it
+                outcome = msgspec.structs.replace(outcome, motion=sampler.cut(float("-inf"), float("inf")))
             self._flush(recorder)
             # published under the lock, so events come in the order the steps ran
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
@@ -175,7 +174,7 @@ class TalosNode(Node):
 
         return tick
 
-    def _fire(self, armed: msg.Disturb, outcome, recorder):
+    def _fire(self, armed: msg.Disturb, outcome, recorder, tick):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
         if armed.stop:
             log.info("stopping after %s, as a scenario disturbance asked", outcome.step)
@@ -186,7 +185,7 @@ class TalosNode(Node):
         push = armed.push
         state = self.world.apply_push(push.body, force=push.force, displacement=push.displacement,
                                       duration_s=push.duration_s, max_force=push.max_force,
-                                      settle_s=push.settle_s, recorder=recorder)
+                                      settle_s=push.settle_s, recorder=recorder, tick=tick)
         self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
         return msgspec.structs.replace(outcome, observed=state)
 
@@ -306,16 +305,6 @@ class TalosNode(Node):
             self._flush(recorder)
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
         return msg.Observation(state=state)
-
-
-def _each(*ticks):
-    """One per-control-period callback that calls each of ``ticks``."""
-
-    def tick(data) -> None:
-        for each in ticks:
-            each(data)
-
-    return tick
 
 
 def _with_motion(result: RolloutResult, sampler: MotionSampler) -> RolloutResult:

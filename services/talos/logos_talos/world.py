@@ -34,7 +34,8 @@ SETTLE_ON_RESET = 0.1
 PUSH_HEIGHT = 0.004
 
 
-def _ticks(*ticks: Tick | None) -> Tick | None:
+def each_tick(*ticks: Tick | None) -> Tick | None:
+    """One per-control-period callback that calls each of ``ticks`` (None when there is none)."""
     live = [t for t in ticks if t is not None]
     if len(live) <= 1:
         return live[0] if live else None
@@ -135,7 +136,7 @@ class World:
         ``recorder`` logs it under ``world/``; ``tick(data)`` is called after every control period
         (instrumentation, or an external disturbance applied through ``data.xfrc_applied``).
         """
-        tick = _ticks(tick, recorder.ticker(self.layout, "world") if recorder is not None else None)
+        tick = each_tick(tick, recorder.ticker(self.layout, "world") if recorder is not None else None)
         outcome = run_step(self.layout, self.data, step, tick)
         if recorder is not None:
             recorder.log_outcome("world", outcome)
@@ -157,7 +158,7 @@ class World:
         scratch = self._scratch
         mujoco.mj_copyData(scratch, self.model, self.data)
         prefix = f"imagined/{rollout_id}"
-        tick = _ticks(tick, recorder.ticker(self.layout, prefix) if recorder is not None else None)
+        tick = each_tick(tick, recorder.ticker(self.layout, prefix) if recorder is not None else None)
         outcomes: list[StepOutcome] = []
         failed: int | None = None
         for i, step in enumerate(steps):
@@ -181,6 +182,7 @@ class World:
         max_force: float = 3.0,
         settle_s: float = 1.0,
         recorder: Recorder | None = None,
+        tick: Tick | None = None,
     ) -> ObservedState:
         """An external push on a block through ``xfrc_applied`` (no teleporting).
 
@@ -195,7 +197,7 @@ class World:
         if (force is None) == (displacement is None):
             raise ValueError("give exactly one of force= or displacement=")
         info = lay.blocks[body]
-        tick = recorder.ticker(lay, "world") if recorder is not None else None
+        tick = each_tick(tick, recorder.ticker(lay, "world") if recorder is not None else None)
         period = self.scene.physics.control_every
         gravity = abs(self.scene.physics.gravity[2])
         mu = info.spec.friction[0]

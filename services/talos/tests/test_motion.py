@@ -35,3 +35,14 @@ def test_a_step_has_a_frame_each_control_period_of_every_moving_body_and_the_too
     # cut at a step boundary: the frames of one window only
     half = motion.times[len(motion.times) // 2]
     assert sampler.cut(-math.inf, half).times[-1] == half and sampler.cut(half, math.inf).times[0] == half
+
+
+def test_a_push_through_the_physics_is_in_the_motion():
+    world = World()
+    sampler = MotionSampler(world.layout)
+    sampler.sample(world.data)
+    world.apply_push("red_block", displacement=(0.06, 0.0), tick=sampler.tick)
+    motion = sampler.cut(-math.inf, math.inf)
+    block = motion.bodies.index("red_block")
+    assert len(motion.times) > 10
+    assert motion.frames[-1][block].position[0] - motion.frames[0][block].position[0] > 0.04
