@@ -553,7 +553,8 @@ def test_a_clarifying_question_is_answered_at_the_terminal_or_with_choose(runnin
     number = next(line.split(".")[0].strip() for line in listed.splitlines() if "(blue_block)" in line)
     asked.type(number)
     assert asked.finish() == 0, asked.output
-    assert re.search(r"goal  in\(blue_block, target_bin\) \(confidence", asked.output), asked.output
+    shown = re.sub(r"\x1b\[[0-9;]*m", "", asked.output)  # a terminal gets colours
+    assert re.search(r"goal  in\(blue_block, target_bin\) \(confidence", shown), shown
     assert "rehearsal succeeded" in asked.output
 
     scripted = logos(running, "--json", "plan", request)
