@@ -8,6 +8,8 @@ gives, as typed values once read,
 - ``entities``: bodies added to the HCG for this scenario only (an obstacle), or entities of the
   domain's scene changed for it (a heavier block: the scene entity's uuid with other properties), as
   entity views;
+- ``properties``: physical properties of the domain's scene entities that differ for this scenario
+  (a heavy block, a fast gantry), by entity name, only those that differ (`Scenario.changed_nodes`);
 - ``disturbance``: armed in talos before the goal (a push after a step, or talos stopping);
 - ``expect``: the outcome: whether sophia achieves the goal, the facts talos's observation must show
   at the end, and ranges the positions of named joints must be in (a drawer's slide).
@@ -19,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import tomllib
+from collections.abc import Iterable
 from pathlib import Path
 
 import msgspec
@@ -26,6 +29,7 @@ import msgspec
 from logos_shared.domain import Goal
 from logos_shared.domains import DomainError, domain_names, resolve
 from logos_shared.facts import Fact
+from logos_shared.graph import NodeRecord
 from logos_shared.messages.talos import Disturb
 from logos_shared.records import EntityView
 
@@ -63,8 +67,22 @@ class Scenario(msgspec.Struct, frozen=True):
     goal: Goal
     setup: tuple[Goal, ...] = ()
     entities: tuple[EntityView, ...] = ()
+    properties: dict[str, dict[str, float]] = {}
+    """Entity name -> property -> value: what the scenario changes in the default scene's entities."""
     disturbance: Disturb | None = None
     expect: Expected = Expected()
+
+    def changed_nodes(self, nodes: Iterable[NodeRecord]) -> tuple[NodeRecord, ...]:
+        """The default scene's nodes whose properties the scenario changes, changed (the others left out).
+
+        Raises `DomainError` naming an entity the scene does not have."""
+        out = [NodeRecord(n.uuid, n.labels, {**n.properties, **self.properties[n.properties["name"]]})
+               for n in nodes if n.properties.get("name") in self.properties]
+        missing = set(self.properties) - {n.properties["name"] for n in out}
+        if missing:
+            raise DomainError(f"scenario {self.name!r} changes entities its scene does not have: "
+                              f"{', '.join(sorted(missing))}", item=self.name)
+        return tuple(out)
 
 
 class _ExpectedText(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
@@ -80,6 +98,7 @@ class _ScenarioText(msgspec.Struct, frozen=True, forbid_unknown_fields=True):
     goal: str
     setup: tuple[str, ...] = ()
     entities: tuple[EntityView, ...] = ()
+    properties: dict[str, dict[str, float]] = {}
     disturbance: Disturb | None = None
     expect: _ExpectedText = _ExpectedText()
 
@@ -92,7 +111,8 @@ def _typed(raw: _ScenarioText, domain: str, file: Path) -> Scenario:
     try:
         return Scenario(
             name=raw.name, domain=domain, summary=raw.summary, request=raw.request, goal=Goal.parse(raw.goal),
-            setup=tuple(Goal.parse(g) for g in raw.setup), entities=raw.entities, disturbance=raw.disturbance,
+            setup=tuple(Goal.parse(g) for g in raw.setup), entities=raw.entities, properties=raw.properties,
+            disturbance=raw.disturbance,
             expect=Expected(achieved=raw.expect.achieved, facts=tuple(Fact.parse(f) for f in raw.expect.facts),
                             joints=raw.expect.joints),
         )

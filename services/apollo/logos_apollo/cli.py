@@ -281,7 +281,10 @@ def cmd_why(args, out: Output) -> int:
                 for i in range(1, len(reply.plan.steps))
             ]
         sentences = [line for answer in answers for line in render(bus, reply.plan, answer)]
-    out.data({"plan_id": plan_id, "plan": reply.plan, "answers": answers, "sentences": sentences})
+        instead_of = reply.instead_of if args.step is not None and args.before is None else ()
+        sentences += [f"It is there instead of {r}." for r in instead_of]
+    out.data({"plan_id": plan_id, "plan": reply.plan, "answers": answers, "sentences": sentences,
+              "instead_of": instead_of})
     out.say(f"plan {short_id(plan_id)}:")
     for line in sentences:
         out.say(f"  {out.plain(line)}")

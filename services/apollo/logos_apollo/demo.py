@@ -61,6 +61,7 @@ class Demo:
         self.out.say(f"ontology and {loaded.name} scene loaded ({loaded.reply.nodes_written} nodes), "
                      f"checked against talos's {len(loaded.checked.skills)} skills")
         self._set_entities(bus, scenario, loaded.change)
+        self._set_properties(bus, scenario, loaded.change)
         self._load_world(bus, "demo: the new world's state")
 
     def _load_world(self, bus: Bus, reason: str) -> None:
@@ -100,6 +101,17 @@ class Demo:
         reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
         if isinstance(reply, hcg.Rejected):
             raise LogosError(f"the scenario's bodies were rejected: {reply.violations[0].message}")
+
+    def _set_properties(self, bus: Bus, scenario: Scenario, domain: GraphChange) -> None:
+        """Write the scenario's physical properties over the default scene's (the load put those back)."""
+        if not scenario.properties:
+            return
+        change = GraphChange(upsert_nodes=scenario.changed_nodes(domain.upsert_nodes))
+        reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=f"demo: scenario {scenario.name}"), timeout=30)
+        if isinstance(reply, hcg.Rejected):
+            raise LogosError(f"the scenario's properties were rejected: {reply.violations[0].message}")
+        for name, props in scenario.properties.items():
+            self.out.say(f"{name.replace('_', ' ')}: " + ", ".join(f"{k} {v:g}" for k, v in props.items()))
 
     def goal_for(self, bus: Bus, scenario: Scenario) -> Goal:
         if self.use_language and bus.alive("hermes"):

@@ -72,7 +72,8 @@ def stage_text(event: sophia.Progress) -> tuple[str, list[str]]:
             return (f"plan {short_id(event.plan_id)} in {seconds(event.duration_s)}:",
                     event.message.splitlines())
         case "imagined":
-            return f"{_step(event)} fails in rehearsal", [event.failure or event.message]
+            measured = [event.measured.explain()] if event.measured is not None else []
+            return f"{_step(event)} fails in rehearsal", [event.failure or event.message] + measured
         case "rehearsed" | "validated":
             return f"{event.message}; {seconds(event.duration_s)}", []
         case "executing":
@@ -86,6 +87,9 @@ def stage_text(event: sophia.Progress) -> tuple[str, list[str]]:
             return "the observed state differs from what the plan caused", event.message.splitlines()
         case "achieved":
             return "the physics shows the goal", _facts("observed:", event.facts)
+        case "failed":
+            head, *rest = event.message.splitlines() or [""]
+            return head, rest + [f"ruled out: {r}" for r in event.ruled_out]
         case "recorded":
             return event.recording or "no recording was made", []
         case _:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -18,17 +18,22 @@ from logos_shared.domain import DomainModel, Goal
 from logos_shared.errors import LogosError
 from logos_shared.facts import Fact
 from logos_shared.graph import GraphChange
-from logos_shared.messages.sophia import Progress
+from logos_shared.messages.sophia import Progress, RuledOut
 from logos_shared import records
 from logos_shared.plans import GOAL, INIT, Plan, PlanStep
-from logos_shared.records import PlanHeader, StoredStep
-from logos_shared.world import ObservedState, RolloutResult, Step, StepOutcome
+from logos_shared.records import PlanHeader, StoredPlan, StoredStep
+from logos_shared.world import (AnyFailure, Collision, ObservedState, Overloaded, RolloutResult, Step, StepOutcome,
+                                Unreachable)
 from logos_sophia.planning import PlanFound, PlanningModelError, Unsolvable, solve
 
 log = logging.getLogger("logos.sophia")
 
 MAX_PLANS = 6
 """Plans tried for one goal (imagined failures and replans from observation together)."""
+
+VARIANT_INDEPENDENT = (Collision, Unreachable, Overloaded)
+"""Failures that no physical variant of the step changes (its path, its reach, its load): they rule out
+the step's variants with it. Any other failure (a slip, a drop) rules out that variant alone."""
 
 
 class GraphPort(Protocol):
@@ -61,6 +66,8 @@ class GoalRecord:
     status: str = "received"
     attempts: list[Attempt] = field(default_factory=list)
     detail: str = ""
+    ruled_out: list[RuledOut] = field(default_factory=list)
+    """The steps rehearsals ruled out, with their typed failures."""
 
 
 def apply_step(facts: frozenset[Fact], step: PlanStep) -> frozenset[Fact]:
@@ -97,6 +104,33 @@ def backward_chain(plan: Plan) -> list[str]:
     return lines
 
 
+def ruled_out_by(model: DomainModel, step: PlanStep, failure: AnyFailure | None) -> list[tuple[str, tuple[str, ...]]]:
+    """The ground actions a rehearsal failure of ``step`` rules out, as (schema, args): the step itself,
+    and for a failure no variant changes (`VARIANT_INDEPENDENT`) every variant of it on the same arguments."""
+    if not isinstance(failure, VARIANT_INDEPENDENT):
+        return [(step.schema, step.args)]
+    family = {s.name: s.family for s in model.schemas}
+    mine = family.get(step.schema, step.schema)
+    return [(step.schema, step.args)] + [(name, step.args) for name, head in sorted(family.items())
+                                         if head == mine and name != step.schema]
+
+
+def instead_of(plan: StoredPlan, index: int, earlier: Iterable[StoredPlan]) -> tuple[RuledOut, ...]:
+    """The steps of ``earlier`` plans for the same goal that failed in rehearsal with the same effects
+    as step ``index`` of ``plan`` (the alternatives the rehearsal ruled out in its favour), oldest first."""
+    target = plan.steps[index].step
+    out: list[tuple[str, RuledOut]] = []
+    for other in earlier:
+        if other.header.plan_id == plan.header.plan_id or other.header.goal_id != plan.header.goal_id:
+            continue
+        for s in other.steps:
+            if (s.failure is not None and s.description.startswith(records.IMAGINED_FAILURE)
+                    and s.step.signature != target.signature and set(s.step.causes) == set(target.causes)):
+                out.append((other.header.created_at,
+                            RuledOut(other.header.plan_id, s.step.index, s.step.signature, s.failure)))
+    return tuple(r for _, r in sorted(out, key=lambda pair: pair[0])) if plan.header.goal_id else ()
+
+
 class GoalRunner:
     """Achieves one goal: every stage is published as a `Progress` event and recorded in the HCG."""
 
@@ -124,7 +158,8 @@ class GoalRunner:
         """Plan, rehearse and (if `execute`) carry out the goal, replanning as needed."""
         goal = record.goal
         self._say(record, "received", f"goal {', '.join(map(str, goal.facts))}")
-        excluded: list[str] = []
+        excluded: list[tuple[str, tuple[str, ...]]] = []
+        """Ground actions the rehearsal ruled out, as (schema, args)."""
         try:
             model, uuids, _ = self.sync_state()
             self._say(record, "state", "current state read from the HCG", facts=model.facts)
@@ -158,11 +193,15 @@ class GoalRunner:
                     failure = rollout.outcomes[idx].failure
                     why = failure.describe() if failure is not None else "failed"
                     attempt.outcome = f"rehearsal of {plan.steps[idx].signature} failed: {why}"
-                    self._record_failure(plan_id, header, plan, idx, why)
-                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why,
+                    self._record_failure(plan_id, header, plan, idx, failure, why)
+                    if failure is not None:
+                        record.ruled_out.append(RuledOut(plan_id, idx, plan.steps[idx].signature, failure))
+                    self._say(record, "imagined", attempt.outcome, plan_id=plan_id, failure=why, measured=failure,
                               duration_s=imagine_s, **_about(plan.steps[idx]))
-                    excluded.append(plan.steps[idx].signature)
-                    self._say(record, "replanning", f"excluding {plan.steps[idx].signature}", plan_id=plan_id)
+                    ruled_out = ruled_out_by(model, plan.steps[idx], failure)
+                    excluded += ruled_out
+                    self._say(record, "replanning", "excluding " + ", ".join(
+                        f"{schema}({', '.join(args)})" for schema, args in ruled_out), plan_id=plan_id)
                     continue
                 self._say(record, "rehearsed", f"rehearsal succeeded ({len(rollout.outcomes)} steps)",
                           plan_id=plan_id, duration_s=imagine_s)
@@ -194,8 +233,8 @@ class GoalRunner:
                                          **observed)
         return records.status_change(header, steps)
 
-    def _record_failure(self, plan_id, header, plan, idx, why) -> None:
-        failed = StoredStep(plan.steps[idx], "failed", f"{records.IMAGINED_FAILURE} {why}")
+    def _record_failure(self, plan_id, header, plan, idx, failure, why) -> None:
+        failed = StoredStep(plan.steps[idx], "failed", f"{records.IMAGINED_FAILURE} {why}", failure)
         self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
     def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
@@ -222,11 +261,12 @@ class GoalRunner:
             model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
             status = "done" if outcome.success else "failed"
             why = "" if outcome.success else f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
-            self.graph.commit(self._status(header, "running", StoredStep(step, status, why)),
+            self.graph.commit(self._status(header, "running", StoredStep(step, status, why, outcome.failure)),
                               f"step {step.index} {status}")
             attempt.running = None
             self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, **_about(step),
                       facts=tuple(sorted(observed)), failure=outcome.failure.describe() if outcome.failure else "",
+                      measured=outcome.failure,
                       duration_s=execute_s, commit_s=time.perf_counter() - started)
             expected = apply_step(expected, step)
             if not outcome.success or observed != expected:
@@ -266,7 +306,7 @@ class GoalRunner:
             if attempt.outcome in ("planned", "running"):
                 attempt.outcome = "abandoned"
         self._mark_abandoned(record)
-        self._say(record, "failed", why)
+        self._say(record, "failed", why, ruled_out=tuple(record.ruled_out))
         return record
 
     def _mark_abandoned(self, record: GoalRecord) -> None:

@@ -67,10 +67,17 @@ def test_going_to_another_block_loses_the_causal_link(world, plan):
 
 
 def test_an_alternative_that_cannot_lead_to_the_goal_is_infeasible(world, plan):
-    answer = compare(world, plan, 1, "Grasp(gripper, blue_block, table)")
+    model, citer = world
+    # without the firm grasp, the replaced grasp of the red block was the only way to pick it up
+    no_firm = msgspec.structs.replace(model, schemas=tuple(s for s in model.schemas if s.name != "GraspFirmly"))
+    answer = cf.compare_alternative(no_firm, IN_BIN, plan, 1, cf.ground_step(no_firm, "Grasp(gripper, blue_block, table)"),
+                                    plan_id=PLAN_ID, citer=citer)
     assert answer.verdict == "infeasible" and answer.alternative_cost is None
     assert "goal cannot be reached" in answer.reason
     assert answer.not_ready == (F("arm_at(gripper, blue_block)"),)
+    # with it, the red block is picked up firmly after the blue one is put away
+    answer = compare(world, plan, 1, "Grasp(gripper, blue_block, table)")
+    assert answer.verdict == "costlier" and "GraspFirmly(gripper, red_block, table)" in answer.alternative_steps
 
 
 def test_the_same_step_is_as_good(world, plan):
