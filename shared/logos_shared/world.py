@@ -7,6 +7,7 @@ tagged union (``Failure``, tag field ``kind``) so a caller can branch on what we
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Annotated, Literal, Union
 
 import msgspec
@@ -278,15 +279,30 @@ class ObservedState(msgspec.Struct, frozen=True):
 # ------------------------------------------------------------------------------------------ failures
 
 
+def spoken_number(value: object) -> str:
+    """A value as a person reads it: floats rounded to millimetres (3 decimals, no trailing zeros)."""
+    if isinstance(value, float):
+        return f"{value:.3f}".rstrip("0").rstrip(".") if abs(value) >= 0.0005 else "0"
+    if isinstance(value, (tuple, list)):
+        return "(" + ", ".join(spoken_number(v) for v in value) + ")"
+    return str(value)
+
+
+def _at(position: Sequence[float]) -> str:
+    return "at " + spoken_number(tuple(position)) + " m"
+
+
 class Failure(msgspec.Struct, frozen=True, tag_field="kind"):
-    """Base of the typed step failures."""
+    """Base of the typed step failures; `describe` says each in English, numbers rounded."""
 
     def describe(self) -> str:
-        fields = ", ".join(f"{f}={getattr(self, f)!r}" for f in self.__struct_fields__)
-        return f"{type(self).__name__}({fields})"
+        """The failure as one English sentence fragment (e.g. "collided with pillar at … after 1.2 s")."""
+        words = type(self).__name__
+        fields = ", ".join(f"{f.replace('_', ' ')} {spoken_number(getattr(self, f))}" for f in self.__struct_fields__)
+        return f"{words}: {fields}" if fields else words
 
     def explain(self) -> str:
-        """What happened, with its numbers, as a clause for people (``describe`` is the exact record)."""
+        """What happened, with its numbers, as a clause for people (by default `describe`)."""
         return self.describe()
 
 
@@ -295,15 +311,24 @@ class Collision(Failure, tag="collision"):
     at_time: float
     position: Vec3
 
+    def describe(self) -> str:
+        return f"collided with {self.with_body} {_at(self.position)}, {spoken_number(self.at_time)} s into the run"
+
 
 class GraspFailed(Failure, tag="grasp_failed"):
     reason: str
+
+    def describe(self) -> str:
+        return f"the grasp failed: {self.reason}"
 
 
 class ObjectDropped(Failure, tag="object_dropped"):
     body: str
     at_time: float
     position: Vec3
+
+    def describe(self) -> str:
+        return f"dropped {self.body} {_at(self.position)}, {spoken_number(self.at_time)} s into the run"
 
 
 class Unreachable(Failure, tag="unreachable"):
@@ -321,6 +346,11 @@ class Unreachable(Failure, tag="unreachable"):
     def excess(self) -> float:
         """How far the position lies outside the limits, metres (on the axis furthest out)."""
         return max(max(lo - p, p - hi, 0.0) for p, (lo, hi) in zip(self.position, self.limits))
+
+    def describe(self) -> str:
+        reach = ", ".join(f"{axis} {spoken_number(lo)} to {spoken_number(hi)}"
+                          for axis, (lo, hi) in zip("xyz", self.limits))
+        return f"{self.target} {_at(self.position)} is out of the gripper's reach ({reach} m)"
 
     def explain(self) -> str:
         if not self.joint:
@@ -372,17 +402,57 @@ class Overloaded(Failure, tag="overloaded"):
 class StepTimeout(Failure, tag="timeout"):
     after_s: float
 
+    def describe(self) -> str:
+        return f"the step did not finish within {spoken_number(self.after_s)} s"
+
 
 class UnknownEntity(Failure, tag="unknown_entity"):
     name: str
+
+    def describe(self) -> str:
+        return f"there is no body named {self.name} in the world"
 
 
 class InvalidStep(Failure, tag="invalid_step"):
     reason: str
 
+    def describe(self) -> str:
+        return f"the step cannot run: {self.reason}"
+
 
 AnyFailure = Union[Collision, GraspFailed, ObjectDropped, Unreachable, Slipped, Overloaded, StepTimeout,
                    UnknownEntity, InvalidStep]
+
+
+class BodyBox(msgspec.Struct, frozen=True, array_like=True):
+    """One box of a body's shape, in the body's own frame."""
+
+    half_size: Vec3
+    center: Vec3
+    quaternion: Quat
+    rgba: Rgba
+
+
+class BodyShape(msgspec.Struct, frozen=True):
+    """A body as a viewer draws it: its boxes, and where it stands when it does not move."""
+
+    name: str
+    boxes: tuple[BodyBox, ...]
+    moving: bool
+    pose: BodyPose
+
+
+class Motion(msgspec.Struct, frozen=True):
+    """How the world moved during a step: the moving bodies' poses sampled over simulated time."""
+
+    bodies: tuple[str, ...]
+    """The moving bodies, in the order of each frame's poses."""
+    times: tuple[float, ...]
+    frames: tuple[tuple[BodyPose, ...], ...]
+    tool: tuple[Vec3, ...] = ()
+    """The gripper's tool point at each frame: its path."""
+    shapes: tuple[BodyShape, ...] = ()
+    """Every body of the scene (the same for every step of a scene)."""
 
 
 class StepOutcome(msgspec.Struct, frozen=True):
@@ -392,6 +462,8 @@ class StepOutcome(msgspec.Struct, frozen=True):
     observed: ObservedState
     #: simulated seconds the step took.
     sim_duration: float
+    motion: Motion | None = None
+    """The step's motion, when the request asked for it (``Execute.motion`` / ``Simulate.motion``)."""
 
 
 class RolloutResult(msgspec.Struct, frozen=True):
