@@ -47,7 +47,8 @@ function showStage(p) {
   }
   $("goal-summary").textContent = p.stage === "received" ? p.message : $("goal-summary").textContent;
   if (p.step !== null && p.step !== undefined && p.plan_id) {
-    (stepStatus[p.plan_id] ||= {})[p.step] = p.stage === "executed" ? (p.failure ? "failed" : "done") : p.stage;
+    const mark = { executing: "executing", executed: p.failure ? "failed" : "done", imagined: "failed", mismatch: "failed" };
+    if (mark[p.stage]) (stepStatus[p.plan_id] ||= {})[p.step] = mark[p.stage];
     paintSteps();
   }
 }
