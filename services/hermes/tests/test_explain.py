@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import msgspec
+
 import pytest
 
 from logos_hermes.explain import explain, explain_plan
@@ -105,8 +107,11 @@ def test_why_rather_than_in_english(domain_model):
     assert "MoveToPreGrasp(gripper, home, red_block) moves the gripper" in text or "red block" in text
     assert "MoveToPreGrasp(gripper, home, blue_block) does not" in text
     assert all(c.uuid in text for c in other.cites)
-    dead_end = cf.compare_alternative(domain_model, goal, plan, 1, cf.ground_step(
-        domain_model, "Grasp(gripper, blue_block, table)"), plan_id="8c7a4d0e-0000-4000-8000-000000000001", citer=citer)
+    # without the firm grasp, the replaced grasp of the red block was the only way to pick it up
+    no_firm = msgspec.structs.replace(domain_model, schemas=tuple(
+        s for s in domain_model.schemas if s.name != "GraspFirmly"))
+    dead_end = cf.compare_alternative(no_firm, goal, plan, 1, cf.ground_step(
+        no_firm, "Grasp(gripper, blue_block, table)"), plan_id="8c7a4d0e-0000-4000-8000-000000000001", citer=citer)
     assert "cannot take the place of" in explain(plan, dead_end)[0]
 
 

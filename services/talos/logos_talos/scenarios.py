@@ -8,6 +8,7 @@ import functools
 import msgspec
 
 from logos_shared.ontology import default_domain_path, load_domain
+from logos_shared.scenarios import all_scenarios
 from logos_shared.world import HOME, ObstacleSpec, Pose, SceneSpec, Step
 from logos_talos.scene_from_graph import graph_scene
 
@@ -32,12 +33,14 @@ def pick_and_place(
     start: str = HOME,
     surface: str = "table",
     via_waypoint: bool = False,
+    move: str = "MoveToPlace",
+    grasp: str = "Grasp",
 ) -> tuple[Step, ...]:
-    """The four grounded steps that put ``block`` into ``bin_name``."""
-    move = "MoveToPlaceViaWaypoint" if via_waypoint else "MoveToPlace"
+    """The four grounded steps that put ``block`` into ``bin_name`` (``move`` and ``grasp``: the variants)."""
+    move = "MoveToPlaceViaWaypoint" if via_waypoint else move
     return (
         Step("MoveToPreGrasp", (gripper, start, block), step_id="1"),
-        Step("Grasp", (gripper, block, surface), step_id="2"),
+        Step(grasp, (gripper, block, surface), step_id="2"),
         Step(move, (gripper, block, block, bin_name), step_id="3"),
         Step("Release", (gripper, block, bin_name), step_id="4"),
     )
@@ -49,6 +52,18 @@ def with_block(scene: SceneSpec, name: str, **changes) -> SceneSpec:
         raise KeyError(name)
     blocks = tuple(msgspec.structs.replace(b, **changes) if b.name == name else b for b in scene.blocks)
     return msgspec.structs.replace(scene, blocks=blocks)
+
+
+@functools.lru_cache(maxsize=8)
+def variant_scene(scenario: str) -> SceneSpec:
+    """The default scene of a scenario's domain with the scenario's physical properties (heavy, too-heavy,
+    slippery: its ``properties`` in ``scenarios.toml``), built from the changed entities as talos builds
+    the HCG's."""
+    spec = all_scenarios()[scenario]
+    change = load_domain(default_domain_path(spec.domain))
+    changed = {n.uuid: n for n in spec.changed_nodes(change.upsert_nodes)}
+    nodes = [changed.get(n.uuid, n) for n in change.upsert_nodes]
+    return msgspec.structs.replace(graph_scene(nodes, change.upsert_rels).scene, domain=spec.domain)
 
 
 def wall_scene(height: float = 0.25) -> SceneSpec:
