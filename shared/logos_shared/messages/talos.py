@@ -17,6 +17,7 @@ import msgspec
 from logos_shared.domain import DomainModel
 from logos_shared.graph import NodeRecord, RelRecord
 from logos_shared.messages.base import Endpoint, Message, Topic, health_endpoint
+from logos_shared.records import EntityView
 from logos_shared.world import BodyPose, ObservedState, RolloutResult, SceneSpec, Step, StepOutcome
 
 SERVICE = "talos"
@@ -33,6 +34,8 @@ class Execute(Message, tag="execute"):
     """Run one grounded step on the real (simulated) world."""
 
     step: Step
+    motion: bool = False
+    """Return the step's motion (`Motion`: frames at talos's frame rate), for a recording."""
 
 
 class Executed(Message, tag="executed"):
@@ -48,6 +51,8 @@ class Simulate(Message, tag="simulate"):
 
     steps: tuple[Step, ...]
     rollout_id: str = ""
+    motion: bool = False
+    """Return each step's motion (`Motion`: frames at talos's frame rate), for a recording."""
 
 
 class Simulated(Message, tag="simulated"):
@@ -80,6 +85,8 @@ class Observation(Message, tag="observation"):
     scene: SceneSpec | None = None
     #: one line per graph entity that was not put in the scene, saying why (``LoadScene(from_hcg)``).
     ignored: tuple[str, ...] = ()
+    #: after `LoadScene`: the scene's bodies as the graph's entities (no uuids), for the HCG to hold.
+    entities: tuple[EntityView, ...] = ()
 
 
 class Push(Message, tag="push"):
