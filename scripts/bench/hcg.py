@@ -84,6 +84,12 @@ SEARCH_FILTERS = {
 """The searches measured at each size: (labels, scope)."""
 RECALL_K = 10
 TARGET_SEARCH = {"p50_ms": 20.0, "p99_ms": 50.0, "recall": 0.95}
+SEARCH_ANSWERED_BY = {
+    "lite": "hcg-store's exact in-memory copy of the collection, one matrix per scope (Milvus Lite walks "
+            "every row in Python on each search, so it is the system of record only)",
+    "server": "the Milvus server's HNSW index",
+}
+"""What answers a SEARCH on each backend: printed with the figures."""
 
 _CREATE_NODES = """
 UNWIND $rows AS row
@@ -656,6 +662,7 @@ def print_table(results: dict) -> None:
         row(f"[{name}] exact search p50 (ms)", [s["search"][name]["exact_p50_ms"] for s in sizes])
     for s in sizes:
         print(f"embedded at {s['size']:,}: {s['embedded']}")
+    print(f"searches answered by {results['searches_answered_by']}")
     search = results.get("search_target")
     if search:
         print(f"target: search p50 < {TARGET_SEARCH['p50_ms']:g} ms, p99 < {TARGET_SEARCH['p99_ms']:g} ms, "
@@ -745,7 +752,8 @@ def main() -> int:
                       LOGOS_NEO4J_PAGECACHE=args.pagecache)
     logs = Path(home) / "logs"
     components = []
-    results: dict = {"sizes": [], "backend": args.backend}
+    results: dict = {"sizes": [], "backend": args.backend,
+                     "searches_answered_by": SEARCH_ANSWERED_BY[args.backend]}
     started_all = time.perf_counter()
     milvus_server = start_milvus_server(Path(home) / "milvus-server") if args.backend == "server" else None
     try:
