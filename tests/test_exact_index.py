@@ -59,3 +59,33 @@ def test_filters_that_match_nothing_find_nothing():
     assert [e.uuid for _, e in index.search(np.ones(3), 5, None, "")] == ["a"]
     index.remove(["a"])
     assert index.search(np.ones(3), 5, None, "") == []
+
+
+def test_reopened_lite_index_reads_its_copy_from_milvus(tmp_path):
+    """A restarted hcg-store answers from what Milvus Lite holds, before any re-embedding."""
+    from logos_hcg_store.semantic import SemanticIndex
+    from logos_shared.embedding import CachedEmbedder, UniversalSentenceEncoder
+    from logos_shared.messages import hcg_store as hcg
+    from logos_shared.ontology import default_domain_path, load_domain, load_ontology
+
+    embedder, ontology = CachedEmbedder(UniversalSentenceEncoder()), load_ontology()
+    nodes = load_domain(default_domain_path()).upsert_nodes
+    path = str(tmp_path / "milvus.db")
+    first = SemanticIndex(path, "reopen", embedder, ontology)
+    try:
+        first.upsert(nodes)
+        gone = next(n.uuid for n in nodes if n.uuid in first.uuids())
+        first.delete([gone])
+        queries = [("the red block", ("Entity",), hcg.WorldScope()), ("grasp", (), hcg.AllScopes())]
+        before = [first.search(text, 5, labels, scope) for text, labels, scope in queries]
+        uuids = first.uuids()
+    finally:
+        first.close()
+    assert all(before) and gone not in uuids
+    second = SemanticIndex(path, "reopen", embedder, ontology)
+    try:
+        assert not second.created
+        assert second.uuids() == uuids
+        assert [second.search(text, 5, labels, scope) for text, labels, scope in queries] == before
+    finally:
+        second.close()
