@@ -85,7 +85,7 @@ SEARCH_FILTERS = {
 RECALL_K = 10
 TARGET_SEARCH = {"p50_ms": 20.0, "p99_ms": 50.0, "recall": 0.95}
 SEARCH_ANSWERED_BY = {
-    "lite": "hcg-store's exact in-memory copy of the collection, one matrix per scope (Milvus Lite walks "
+    "lite": "hcg-store's exact in-memory copy of the collection, one matrix per scope and kind (Milvus Lite walks "
             "every row in Python on each search, so it is the system of record only)",
     "server": "the Milvus server's HNSW index",
 }
