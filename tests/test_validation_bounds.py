@@ -25,9 +25,10 @@ from logos_shared.messages import validator
 from logos_shared.messages.base import health_endpoint
 from support.waiting import wait_until
 
-TIME_LIMIT_S = 15
-"""The validator's time bound here: under what checking 20 000 nodes in a chain of IS_A takes (over half a
-minute on a loaded core), and over what a one-node commit takes on a loaded machine (a few seconds)."""
+TIME_LIMIT_S = 8
+"""The validator's time bound here: well under what checking 20 000 nodes in a chain of IS_A takes (about
+a quarter of a minute on an idle core, over a minute on a loaded one), and well over what a one-node
+commit takes (tens of milliseconds to validate, a second or two end to end on a loaded machine)."""
 
 
 def concepts(n: int, tag: str) -> GraphChange:
