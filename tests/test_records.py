@@ -191,7 +191,7 @@ def test_a_domain_model_round_trips_with_costs_negative_preconditions_and_constr
     back = records.domain_model(change.upsert_nodes, change.upsert_rels, name="stacking")
     assert back.schemas == (SCHEMA,)
     assert back.types == tuple(sorted(MODEL.types + (TypeDef("_World"),), key=lambda t: t.name))
-    assert back.entities == tuple(sorted(MODEL.entities + (Entity(records.WORLD, "_World"),), key=lambda e: e.name))
+    assert back.entities == MODEL.entities + (Entity(records.WORLD, "_World"),)  # in their order
     assert back.facts == MODEL.facts
     assert {p.name for p in back.predicates} == {"clear", "holding", "on"}
     assert set(uuids) == {"a", "b", "gripper", records.WORLD, "Stack"}

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from logos_shared.domain import And, Exists, Forall, Imply, Or
+from logos_shared.domain import And, Atom, Exists, Forall, Imply, Or
 from logos_shared.records import domain_model
 from logos_sophia import pddl_import
 from logos_sophia.planning import PddlError, PlanFound, adl, pddl, solve, solve_pddl
@@ -76,15 +76,16 @@ def test_every_construct_is_a_graph_structure_that_reads_back():
     assert {s.name: _set_key(s) for s in back.schemas} == {s.name: _set_key(s) for s in model.schemas}
     assert back.axioms == model.axioms and set(back.values) == set(model.values) and back.action_costs
     flip, walk = (next(s for s in back.schemas if s.name == n) for n in ("flip", "walk"))
-    assert isinstance(flip.precondition, And) and isinstance(flip.precondition.operands[0], Or)
-    assert isinstance(flip.precondition.operands[1], Imply)
+    # a precondition beyond literals is kept whole, as written
+    assert isinstance(flip.precondition, And) and not flip.requires
+    assert [type(x) for x in flip.precondition.operands] == [Atom, Or, Imply]
     # (forall (?l - lamp) (when (and ...) (on ?l))): a quantified effect holding a conditional one
     forall, = flip.effects
     assert forall.variables[0].type == "lamp" and forall.condition is None and not forall.causes
     assert isinstance(forall.effects[0].condition, And) and [str(f) for f in forall.effects[0].causes] == ["on(?l)"]
     assert str(flip.cost_function) == "effort(?s)"
     assert walk.parameters[1].either == ("lamp", "switch")
-    assert isinstance(walk.precondition, Forall)
+    assert isinstance(walk.precondition, And) and isinstance(walk.precondition.operands[1], Forall)
     lit = next(a for a in back.axioms if a.predicate == "lit")
     assert isinstance(lit.condition, Exists)
     # the disjunctive goal is an axiom of the scope

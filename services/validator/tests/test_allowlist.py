@@ -93,6 +93,6 @@ def test_allow_list_from_the_ontology(validator):
             "PRECONDITION", "OPERAND", "IF", "THEN", "BINDS", "WHEN", "HAS_EFFECT", "DERIVES"} == set(onto.rel_types)
     assert onto.node_properties["position_x"].datatype.endswith("#double")
     assert onto.node_properties["args"].is_list
-    assert set(onto.rel_properties["HAS_STATE"]) == {"current", "since"}
+    assert set(onto.rel_properties["HAS_STATE"]) == {"current", "since", "position"}
     assert set(onto.rel_properties["OPERAND"]) == set(onto.rel_properties["HAS_EFFECT"]) == {"position"}
     assert onto.label_closure(["PlanStep"]) == ("Process", "PlanStep")

@@ -21,6 +21,10 @@ HAS_STATE = "HAS_STATE"
 
 STATE_UUID_NAMESPACE = uuid_mod.UUID("5b0f3c1e-2a4d-4e8f-9c6b-7d1a2e3f4b5c")
 
+POSITION = "position"
+"""On a relationship: the place of its end among its siblings (a fact among a schema's preconditions
+or effects, or among an imported problem's initial facts), from 0."""
+
 WORLD = "_world"
 """The entity that owns facts without arguments (PDDL's ``(handempty)``) in an imported scope."""
 
@@ -61,17 +65,19 @@ def owner_of(fact: Fact) -> str:
 
 
 def state_records(facts: Iterable[Fact], uuids: Mapping[str, str], current: bool | None,
-                  scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
-    """State nodes for facts, each with its owner's HAS_STATE (``current`` set unless None)."""
+                  scope: str = "", ordered: bool = False) -> tuple[list[NodeRecord], list[RelRecord]]:
+    """State nodes for facts, each with its owner's HAS_STATE (``current`` set unless None; with
+    ``ordered``, the fact's place in ``facts`` as the relationship's ``position``)."""
     nodes, rels = [], []
-    for fact in facts:
+    for i, fact in enumerate(facts):
         owner = uuids.get(owner_of(fact))
         if owner is None:
             raise InvalidRecord(owner_of(fact), HAS_STATE, f"no entity of that name owns the state {fact}")
         node = state_node(fact, scope)
         nodes.append(node)
         if current is not None:
-            rels.append(RelRecord(HAS_STATE, owner, node.uuid, {"current": current}))
+            props: dict[str, PropertyValue] = {"current": current, **({POSITION: i} if ordered else {})}
+            rels.append(RelRecord(HAS_STATE, owner, node.uuid, props))
     return nodes, rels
 
 
@@ -90,6 +96,8 @@ def is_current(rel: RelRecord) -> bool:
 
 
 def current_facts(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> tuple[Fact, ...]:
-    """The facts whose State node among ``nodes`` is marked current by one of ``rels``."""
+    """The facts whose State node among ``nodes`` is marked current by one of ``rels``, in the order of
+    their ``position`` (an imported problem's), else sorted."""
     by_uuid = {n.uuid: n for n in nodes}
-    return tuple(sorted({fact_of(by_uuid[r.end]) for r in rels if is_current(r) and r.end in by_uuid}))
+    held = {fact_of(by_uuid[r.end]): r.properties.get(POSITION, 0) for r in rels if is_current(r) and r.end in by_uuid}
+    return tuple(sorted(held, key=lambda f: (held[f], f)))

@@ -6,6 +6,7 @@
   two sides of an ``imply``, BINDS to the Parameter nodes of a quantifier's variables (``index``,
   IS_A their types) and, for ``eq``, the two terms in ``args``;
 - a schema's ``precondition`` hangs from it by PRECONDITION;
+- CAUSES / DELETES carry the ``position`` of their fact in the effect's lists;
 - a `ConditionalEffect` is a ConditionalEffect node, reached by HAS_EFFECT (with ``position``) from
   its schema or the effect it is nested in, with BINDS to its ``forall`` variables, WHEN to its
   condition, and CAUSES / DELETES to its StateTemplates;
@@ -40,7 +41,7 @@ from logos_shared.facts import Fact
 from logos_shared.graph import NodeRecord, PropertyValue, RelRecord
 from logos_shared.records._props import InvalidRecord, Props
 from logos_shared.records.entities import IS_A, Taxonomy, concept_uuid
-from logos_shared.records.facts import TEMPLATE, fact_of, fact_properties, template_node
+from logos_shared.records.facts import POSITION, TEMPLATE, fact_of, fact_properties, template_node
 
 FORMULA = "Formula"
 EFFECT = "ConditionalEffect"
@@ -55,7 +56,6 @@ BINDS = "BINDS"
 WHEN = "WHEN"
 HAS_EFFECT = "HAS_EFFECT"
 DERIVES = "DERIVES"
-POSITION = "position"
 
 #: Relationship types of the ADL layout (what a domain subgraph holds beside the STRIPS one).
 RELATIONSHIPS = (PRECONDITION, OPERAND, IF, THEN, BINDS, WHEN, HAS_EFFECT, DERIVES)
@@ -122,7 +122,7 @@ class Writer:
         if e.condition is not None:
             self.rels.append(RelRecord(WHEN, eid, self.condition(e.condition, f"{path}/when")))
         for rel, facts in (("CAUSES", e.causes), ("DELETES", e.deletes)):
-            self.rels += [RelRecord(rel, eid, self.template(f)) for f in facts]
+            self.rels += [RelRecord(rel, eid, self.template(f), {POSITION: i}) for i, f in enumerate(facts)]
         for i, nested in enumerate(e.effects):
             self.effect(eid, nested, f"{path}/{i}", i)
 
@@ -163,6 +163,11 @@ class Reader:
     def targets(self, rel: str, start: str) -> list[NodeRecord]:
         ordered = sorted(self.out[(rel, start)], key=lambda r: (r.properties.get(POSITION, 0), r.end))
         return [self.by_uuid[r.end] for r in ordered]
+
+    def facts(self, rel: str, start: str) -> tuple[Fact, ...]:
+        """The templates ``rel`` leads to from ``start``, in their ``position`` order (else sorted)."""
+        placed = [(r.properties.get(POSITION, 0), fact_of(self.by_uuid[r.end])) for r in self.out[(rel, start)]]
+        return tuple(f for _, f in sorted(placed))
 
     def one(self, rel: str, start: str, who: str) -> NodeRecord:
         found = self.targets(rel, start)
@@ -216,8 +221,8 @@ class Reader:
         return ConditionalEffect(
             variables=self.parameters(BINDS, node.uuid, who),
             condition=self.condition(when[0]) if when else None,
-            causes=tuple(sorted(fact_of(t) for t in self.targets("CAUSES", node.uuid))),
-            deletes=tuple(sorted(fact_of(t) for t in self.targets("DELETES", node.uuid))),
+            causes=self.facts("CAUSES", node.uuid),
+            deletes=self.facts("DELETES", node.uuid),
             effects=tuple(self.effect(e) for e in self.targets(HAS_EFFECT, node.uuid)),
         )
 

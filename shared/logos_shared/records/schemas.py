@@ -27,7 +27,7 @@ from logos_shared.records import formulas
 from logos_shared.records.formulas import HAS_PARAMETER, PARAMETER
 from logos_shared.records._props import InvalidRecord, Props, put
 from logos_shared.records.entities import CONCEPT, ENTITY, IS_A, Taxonomy, concept_uuid
-from logos_shared.records.facts import WORLD, current_facts, fact_of, state_records, template_node
+from logos_shared.records.facts import POSITION, WORLD, current_facts, state_records, template_node
 
 PROCESS = "Process"
 SCHEMA = "ProcessSchema"
@@ -71,8 +71,7 @@ def schema_of(node: NodeRecord, index: _Index) -> Schema:
         if match is None:
             raise InvalidRecord(name, "constraints", f"cannot read {text!r} (expected '?a != ?b' or '?a = ?b')")
         (distinct if match[2] == "!=" else equal).append((match[1], match[3]))
-    conditions = {field: tuple(sorted(map(fact_of, index.targets(rel, node.uuid))))
-                  for field, rel in CONDITIONS.items()}
+    conditions = {field: index.adl.facts(rel, node.uuid) for field, rel in CONDITIONS.items()}
     precondition = index.targets(formulas.PRECONDITION, node.uuid)
     cost_function = props.optional_text("cost_function")
     try:
@@ -106,23 +105,25 @@ def domain_model(nodes: Iterable[NodeRecord], rels: Iterable[RelRecord], name: s
         elif ENTITY in node.labels:
             kind = index.taxonomy.type_of(node.uuid)
             if kind is not None:
-                entities.append(Entity(Props(node).text("name"), kind))
+                entities.append((Props(node).integer("index", 0), Entity(Props(node).text("name"), kind)))
             action_costs = action_costs or (Props(node).text("name") == WORLD
                                             and node.properties.get(ACTION_COSTS) is True)
         elif SCHEMA in node.labels:
-            schemas.append(schema_of(node, index))
+            schemas.append((Props(node).integer("index", 0), schema_of(node, index)))
         elif formulas.AXIOM in node.labels:
             axioms.append(index.adl.axiom(node))
         elif formulas.FUNCTION_VALUE in node.labels:
             values.append(formulas.value_of(node))
+    schemas = [s for _, s in sorted(schemas, key=lambda i_s: (i_s[0], i_s[1].name))]
+    entities = [e for _, e in sorted(entities, key=lambda i_e: (i_e[0], i_e[1].name))]
     owned = {r.end for r in rels if r.start in index.by_uuid and ENTITY in index.by_uuid[r.start].labels}
     facts = current_facts((n for n in nodes if n.uuid in owned), rels)
     return DomainModel(
         name=name,
         types=tuple(sorted(types, key=lambda t: t.name)),
         predicates=_predicates(schemas, axioms, facts, {e.name: e.type for e in entities}),
-        schemas=tuple(sorted(schemas, key=lambda s: s.name)),
-        entities=tuple(sorted(entities, key=lambda e: e.name)),
+        schemas=tuple(schemas),
+        entities=tuple(entities),
         facts=facts,
         axioms=tuple(a for _, a in sorted(axioms, key=lambda ia: ia[0])),
         values=tuple(sorted(values, key=lambda v: v.function)),
@@ -176,15 +177,16 @@ def scoped_uuid(scope: str) -> Uuid:
     return lambda key: str(uuid_mod.uuid5(_NAMESPACE, f"{scope}|{key}"))
 
 
-def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
-                   scope: str = "") -> tuple[list[NodeRecord], list[RelRecord]]:
-    """The ProcessSchema node of a schema, its Parameters and its StateTemplates."""
+def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str], scope: str = "",
+                   index: int | None = None) -> tuple[list[NodeRecord], list[RelRecord]]:
+    """The ProcessSchema node of a schema (``index``: its place in its domain), its Parameters and its
+    StateTemplates (``position``: their place in the schema's lists)."""
     scoped = {"scope": scope} if scope else {}
     constraints = [f"{a} != {b}" for a, b in schema.distinct] + [f"{a} = {b}" for a, b in schema.equal]
     props: dict[str, PropertyValue] = {"name": schema.name, "action": schema.name, "cost": float(schema.cost),
                                        **scoped}
     put(props, constraints=constraints or None, description=schema.description or None,
-        cost_function=str(schema.cost_function) if schema.cost_function is not None else None)
+        cost_function=str(schema.cost_function) if schema.cost_function is not None else None, index=index)
     sid = uid(f"schema:{schema.name}")
     nodes = [NodeRecord(sid, (PROCESS, SCHEMA), props)]
     rels: list[RelRecord] = []
@@ -195,10 +197,10 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
         for kind in param.either or (param.type,):
             rels.append(RelRecord(IS_A, pid, concept_uuid(concept_uuids, kind, f"{schema.name} {param.name}")))
     for field, rel in CONDITIONS.items():
-        for template in getattr(schema, field):
+        for i, template in enumerate(getattr(schema, field)):
             tid = uid(f"template:{schema.name}:{template}")
             nodes.append(template_node(tid, template, scope))
-            rels.append(RelRecord(rel, sid, tid))
+            rels.append(RelRecord(rel, sid, tid, {POSITION: i}))
     adl = formulas.Writer(uid, concept_uuids, f"schema:{schema.name}", schema.name, scope)
     if schema.precondition is not None:
         adl.rels.append(RelRecord(formulas.PRECONDITION, sid, adl.condition(schema.precondition, "pre")))
@@ -209,7 +211,9 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str],
 
 def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tuple[GraphChange, dict[str, str]]:
     """The change that writes a whole model under a scope (types, entities with the `WORLD` entity,
-    schemas, current states), and the uuid of every entity and schema by name."""
+    schemas, axioms, cost-function values, current states), and the uuid of every entity and schema
+    by name. The order of the entities, schemas and facts is kept (``index``, ``position``): a
+    planner breaks ties by it."""
     uid = uid or scoped_uuid(scope)
     scoped = {"scope": scope} if scope else {}
     nodes: list[NodeRecord] = []
@@ -223,13 +227,13 @@ def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tup
     rels += [RelRecord(IS_A, concepts[t.name], concept_uuid(concepts, t.parent, t.name))
              for t in model.types if t.parent is not None]
     uuids: dict[str, str] = {}
-    for entity in list(model.entities) + [Entity(WORLD, WORLD_TYPE)]:
+    for i, entity in enumerate([e for e in model.entities if e.name != WORLD] + [Entity(WORLD, WORLD_TYPE)]):
         uuids[entity.name] = uid(f"entity:{entity.name}")
         world = {ACTION_COSTS: True} if entity.name == WORLD and model.action_costs else {}
-        nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, **world, **scoped}))
+        nodes.append(NodeRecord(uuids[entity.name], (ENTITY,), {"name": entity.name, "index": i, **world, **scoped}))
         rels.append(RelRecord(IS_A, uuids[entity.name], concept_uuid(concepts, entity.type, entity.name)))
-    for schema in model.schemas:
-        schema_nodes, schema_rels = schema_records(schema, uid, concepts, scope)
+    for i, schema in enumerate(model.schemas):
+        schema_nodes, schema_rels = schema_records(schema, uid, concepts, scope, index=i)
         uuids[schema.name] = schema_nodes[0].uuid
         nodes += schema_nodes
         rels += schema_rels
@@ -238,7 +242,8 @@ def model_change(model: DomainModel, scope: str, uid: Uuid | None = None) -> tup
         nodes += axiom_nodes
         rels += axiom_rels
     nodes += [formulas.value_node(v, uid, scope) for v in model.values]
-    state_nodes, state_rels = state_records(sorted(set(model.facts)), uuids, current=True, scope=scope)
+    state_nodes, state_rels = state_records(list(dict.fromkeys(model.facts)), uuids, current=True, scope=scope,
+                                            ordered=True)
     unique = {n.uuid: n for n in nodes + state_nodes}
     unique_rels = {r.key: r for r in rels + state_rels}
     return GraphChange(upsert_nodes=tuple(unique.values()), upsert_rels=tuple(unique_rels.values())), uuids

@@ -1,9 +1,9 @@
 """Parsed PDDL as the HCG's typed domain model, and back.
 
-``hcg_model`` keeps every construct as written: the literals of a precondition's top-level
-conjunction become ``requires``/``requires_not``/``equal``/``distinct`` and the rest its
-``precondition`` formula; unconditional effects become ``causes``/``deletes``, the ``forall``/``when``
-blocks ``ConditionalEffect`` s; ``(:derived ...)`` rules become ``Axiom`` s; a goal beyond a
+``hcg_model`` keeps every construct as written, in its order: a precondition that is a conjunction
+of literals becomes ``requires``/``requires_not``/``equal``/``distinct``, any other the schema's
+``precondition`` formula; unconditional effects become ``causes``/``deletes``, the
+``forall``/``when`` blocks ``ConditionalEffect`` s; ``(:derived ...)`` rules become ``Axiom`` s; a goal beyond a
 conjunction of literals becomes the axiom of ``GOAL_PREDICATE``. ``pddl_of`` writes such a model
 back as parsed PDDL, which ``normalize`` compiles exactly as it compiles the file read directly.
 """
@@ -77,6 +77,8 @@ def _conjuncts(c: tuple) -> list[tuple]:
 
 
 def _precondition(c: tuple) -> dict:
+    """A conjunction of literals as lists; anything else as one formula, kept as written (its order
+    is the order the compilation meets its literals in)."""
     requires, requires_not, equal, distinct, rest = [], [], [], [], []
     for x in _conjuncts(c):
         if x[0] == "atom":
@@ -89,9 +91,10 @@ def _precondition(c: tuple) -> dict:
             distinct.append((x[1][1], x[1][2]))
         else:
             rest.append(_condition(x))
+    if rest:
+        return dict(precondition=_condition(c))
     return dict(requires=tuple(dict.fromkeys(requires)), requires_not=tuple(dict.fromkeys(requires_not)),
-                equal=tuple(equal), distinct=tuple(distinct),
-                precondition=None if not rest else rest[0] if len(rest) == 1 else And(tuple(rest)))
+                equal=tuple(equal), distinct=tuple(distinct), precondition=None)
 
 
 def _effect_block(e: tuple, variables: tuple[Parameter, ...], condition: Condition | None) -> ConditionalEffect:
@@ -205,7 +208,7 @@ def _action(schema: Schema, action_costs: bool) -> PddlAction:
            + [("not", ("=", a, b)) for a, b in schema.distinct])
     if schema.precondition is not None:
         pre.append(_tree(schema.precondition))
-    act.precondition = ("and", pre)
+    act.precondition = pre[0] if len(pre) == 1 and schema.precondition is not None else ("and", pre)
     effect = _atoms(schema.causes) + _atoms(schema.deletes, True) + [_effect_tree(e) for e in schema.effects]
     if action_costs:
         effect.append(("cost", schema.cost, None))

@@ -20,9 +20,8 @@ guarded by a static predicate ``either_a_b`` that holds for the objects of those
 A STRIPS action (a conjunction of literals, unconditional effects, a fixed cost) compiles to
 exactly one ``Schema`` as before; only the light model types of ``_lite`` can carry the rest.
 
-The compilation does not depend on the order of declarations that PDDL leaves free: objects,
-actions, derived predicates (by name), initial facts and the literals of a conjunction come out
-sorted, so the same domain read from a file or back from the HCG compiles to the same model.
+The compilation keeps the order of the declarations (objects, actions, initial facts, literals):
+the search breaks ties by it. Effect blocks come in the order of the effect tree.
 """
 
 from __future__ import annotations
@@ -124,7 +123,7 @@ class _Compiler:
             if typ not in types:
                 raise PddlError(f"object {name!r} has undeclared type {typ!r}")
             entities[name] = typ
-        self.entities = dict(sorted(entities.items()))
+        self.entities = entities
         self.either: dict[str, tuple[str, ...]] = {}
         self.predicates: dict[str, tuple[str, ...]] = {}
         for name, params in domain.predicates.items():
@@ -263,7 +262,7 @@ class _Compiler:
                 (pos if lit[3] else neg)[f] = None
         if set(pos) & set(neg):
             return None
-        return tuple(sorted(pos)), tuple(sorted(neg)), tuple(sorted(equal)), tuple(sorted(distinct))
+        return tuple(pos), tuple(neg), tuple(equal), tuple(distinct)
 
     # ---- effects ----
     @staticmethod
@@ -307,7 +306,7 @@ class _Compiler:
         t = self.t
         schemas = []
         names = set()
-        for act in sorted(self.domain.actions, key=lambda a: a.name):
+        for act in self.domain.actions:
             if act.name in names:
                 raise PddlError(f"action {act.name!r} is declared twice")
             names.add(act.name)
@@ -328,8 +327,8 @@ class _Compiler:
                     _check_function(self.domain, term, act.name)
                 terms.append(term)
             plain = [b for b in raw_blocks.values() if not b.variables and b.condition is None]
-            adds = sorted(self.Fact(a[1], a[2]) for b in plain for a in b.adds)
-            dels = sorted(self.Fact(a[1], a[2]) for b in plain for a in b.dels)
+            adds = [self.Fact(a[1], a[2]) for b in plain for a in b.adds]
+            dels = [self.Fact(a[1], a[2]) for b in plain for a in b.dels]
             quantified = [b for b in raw_blocks.values() if (b.variables or b.condition is not None)
                           and (b.adds or b.dels)]
             fixed = all(not isinstance(x, tuple) for x in terms)
@@ -382,8 +381,8 @@ class _Compiler:
                     distinct=tuple(dict.fromkeys(distinct + cdistinct)),
                     equal=tuple(dict.fromkeys(equal + cequal)),
                     cond_requires=cpos, cond_requires_not=cneg,
-                    causes=tuple(sorted(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.adds))),
-                    deletes=tuple(sorted(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.dels))),
+                    causes=tuple(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.adds)),
+                    deletes=tuple(dict.fromkeys(self.Fact(a[1], a[2]) for a in block.dels)),
                     owner_arity=len(rule_params),
                 ))
         return tuple(rules)
@@ -392,7 +391,7 @@ class _Compiler:
     def compile(self):
         t, Fact = self.t, self.Fact
         general_cost = has_action_costs(self.domain)
-        for d in sorted(self.domain.derived, key=lambda d: d.predicate):
+        for d in self.domain.derived:
             self.note("derived predicate", (d.line, d.col))
             head, guards, _ = self.typed(d.parameters, rename=False)
             if len(head) != len(self.predicates[d.predicate]):
@@ -443,7 +442,7 @@ class _Compiler:
             predicates=tuple(predicates),
             schemas=tuple(schemas),
             entities=tuple(t.Entity(n, ty) for n, ty in self.entities.items()),
-            facts=tuple(sorted(dict.fromkeys(facts))),
+            facts=tuple(dict.fromkeys(facts)),
         )
         if self.lite:
             model = t.DomainModel(**common, axioms=tuple(self.axioms), derived=frozenset(self.derived),
