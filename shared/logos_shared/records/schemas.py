@@ -85,6 +85,7 @@ def schema_of(node: NodeRecord, index: _Index) -> Schema:
         equal=tuple(equal),
         cost=props.number("cost", 1.0),
         description=props.text("description", ""),
+        variant_of=props.text("variant_of", ""),
         precondition=index.adl.condition(precondition[0]) if precondition else None,
         effects=tuple(index.adl.effect(e) for e in index.adl.targets(formulas.HAS_EFFECT, node.uuid)),
         cost_function=function,
@@ -186,6 +187,7 @@ def schema_records(schema: Schema, uid: Uuid, concept_uuids: dict[str, str], sco
     props: dict[str, PropertyValue] = {"name": schema.name, "action": schema.name, "cost": float(schema.cost),
                                        **scoped}
     put(props, constraints=constraints or None, description=schema.description or None,
+        variant_of=schema.variant_of or None,
         cost_function=str(schema.cost_function) if schema.cost_function is not None else None, index=index)
     sid = uid(f"schema:{schema.name}")
     nodes = [NodeRecord(sid, (PROCESS, SCHEMA), props)]
