@@ -28,13 +28,14 @@ from logos_shared.errors import BadRequest, LogosError, NotFound, Unavailable
 from logos_shared.messages import hcg_store as hmsg
 from logos_shared.messages import talos as msg
 from logos_shared.node import Node, run_node
-from logos_shared.world import SceneSpec, Step
+from logos_shared.world import RolloutResult, SceneSpec, Step
+from logos_talos.motion import MotionSampler
 from logos_talos.scenarios import default_scene
 from logos_talos.placement import placement_problems
-from logos_talos.scene_from_graph import graph_scene
+from logos_talos.scene_from_graph import graph_scene, scene_entities
 from logos_talos.sensing import body_poses
 from logos_talos.skills import NoSkills, check_domain, skills_for
-from logos_talos.world import World
+from logos_talos.world import World, each_tick
 
 if TYPE_CHECKING:
     from logos_talos.recording import Recorder
@@ -139,16 +140,26 @@ class TalosNode(Node):
         with self._lock:
             self._up()
             recorder = self._recording()
-            outcome = self.world.execute(req.step, recorder=recorder, tick=self._frames(req.step))
+            sampler = self._sampler() if req.motion else None
+            tick = each_tick(self._frames(req.step), sampler.tick if sampler is not None else None)
+            outcome = self.world.execute(req.step, recorder=recorder, tick=tick)
             armed = self._armed
             if armed is not None and armed.after.matches(req.step):
                 self._armed = None
-                outcome = self._fire(armed, outcome, recorder)
+                outcome = self._fire(armed, outcome, recorder, tick)
+            if sampler is not None:  # the step's frames, and those of a push right after it
+                outcome = msgspec.structs.replace(outcome, motion=sampler.cut(float("-inf"), float("inf")))
             self._flush(recorder)
             # published under the lock, so events come in the order the steps ran
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(
                 state=outcome.observed, source="executed", step=outcome.step, success=outcome.success))
         return msg.Executed(outcome=outcome)
+
+    def _sampler(self) -> MotionSampler:
+        """Frames of the world from now on (the first one now), for a step's `Motion`."""
+        sampler = MotionSampler(self.world.layout)
+        sampler.sample(self.world.data)
+        return sampler
 
     def _frames(self, step: Step):
         """A per-control-period callback that publishes the moving world on ``world/frames``."""
@@ -163,7 +174,7 @@ class TalosNode(Node):
 
         return tick
 
-    def _fire(self, armed: msg.Disturb, outcome, recorder):
+    def _fire(self, armed: msg.Disturb, outcome, recorder, tick):
         """Apply an armed disturbance right after its step; the outcome observes the disturbed world."""
         if armed.stop:
             log.info("stopping after %s, as a scenario disturbance asked", outcome.step)
@@ -174,7 +185,7 @@ class TalosNode(Node):
         push = armed.push
         state = self.world.apply_push(push.body, force=push.force, displacement=push.displacement,
                                       duration_s=push.duration_s, max_force=push.max_force,
-                                      settle_s=push.settle_s, recorder=recorder)
+                                      settle_s=push.settle_s, recorder=recorder, tick=tick)
         self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
         return msgspec.structs.replace(outcome, observed=state)
 
@@ -201,7 +212,11 @@ class TalosNode(Node):
             self._up()
             recorder = self._recording()
             rollout_id = req.rollout_id or f"r{next(self._rollouts)}"
-            result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id)
+            sampler = self._sampler() if req.motion else None
+            result = self.world.simulate(req.steps, recorder=recorder, rollout_id=rollout_id,
+                                         tick=sampler.tick if sampler else None)
+            if sampler is not None:
+                result = _with_motion(result, sampler)
             self._flush(recorder)
             if result.outcomes:
                 last = result.outcomes[-1]
@@ -243,7 +258,7 @@ class TalosNode(Node):
         log.info("loaded a %s scene of %d blocks, %d bins, %d obstacles, %d domain bodies%s", scene.domain,
                  len(scene.blocks), len(scene.bins), len(scene.obstacles), len(scene.bodies),
                  f"; left out: {'; '.join(ignored)}" if ignored else "")
-        return msg.Observation(state=state, scene=world.scene, ignored=ignored)
+        return msg.Observation(state=state, scene=world.scene, ignored=ignored, entities=scene_entities(world.scene))
 
     def _scene_from_hcg(self) -> tuple[SceneSpec, tuple[str, ...]]:
         try:
@@ -290,6 +305,16 @@ class TalosNode(Node):
             self._flush(recorder)
             self.bus.publish(msg.WORLD_STATES, msg.WorldSample(state=state, source="pushed"))
         return msg.Observation(state=state)
+
+
+def _with_motion(result: RolloutResult, sampler: MotionSampler) -> RolloutResult:
+    """The rollout with each step's frames: from the end of the step before it to its own end."""
+    outcomes, start = [], float("-inf")
+    for outcome in result.outcomes:
+        end = outcome.observed.time
+        outcomes.append(msgspec.structs.replace(outcome, motion=sampler.cut(start, end)))
+        start = end
+    return msgspec.structs.replace(result, outcomes=tuple(outcomes))
 
 
 def main() -> int:
