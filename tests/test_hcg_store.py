@@ -190,7 +190,7 @@ def test_invalid_change_is_rejected_and_writes_nothing(config, bus, loaded):
         wait_until(lambda: refusals, 30, "the refusal published on hcg/rejections")
     assert refusals == [hcg.ChangeRejected(violations=reply.violations, reason="a step of no plan", nodes=1, rels=1)]
     paths = {v.path for v in reply.violations if v.focus_node == process.uuid}
-    assert {"CAUSES|DELETES", "^HAS_STEP"} <= paths  # no effect, and in no plan
+    assert {"CAUSES|DELETES|HAS_EFFECT", "^HAS_STEP"} <= paths  # no effect, and in no plan
     assert node_count(config) == before
     with pytest.raises(NotFound):
         bus.call(hcg.GET_NODE, hcg.GetNode(uuid=process.uuid))
