@@ -17,9 +17,9 @@ OUTCOMES = {"goal": ParsedGoal, "clarification": Clarification, "not_found": Not
 SPLITS = ("tuning", "held_back")
 
 
-def load_requests(path: str | Path, split: str | None = None) -> list[dict[str, Any]]:
-    """The ``[[request]]`` entries of a TOML file (of one split, or all); each needs ``text`` and an
-    expected outcome."""
+def load_requests(path: str | Path, split: str | None = None, domain: str = "pick_and_place") -> list[dict[str, Any]]:
+    """The ``[[request]]`` entries of a TOML file for one domain (of one split, or all); each needs
+    ``text`` and an expected outcome, and says its ``domain`` when it is not pick-and-place."""
     entries = tomllib.loads(Path(path).read_text())["request"]
     for e in entries:
         outcome = e.setdefault("outcome", "goal")
@@ -29,7 +29,8 @@ def load_requests(path: str | Path, split: str | None = None) -> list[dict[str, 
             raise ValueError(f"{e['text']!r}: a goal outcome needs the goal facts")
         if e.setdefault("split", "tuning") not in SPLITS:
             raise ValueError(f"{e['text']!r}: unknown split {e['split']!r}")
-    return [e for e in entries if split is None or e["split"] == split]
+        e.setdefault("domain", "pick_and_place")
+    return [e for e in entries if (split is None or e["split"] == split) and e["domain"] == domain]
 
 
 def score(entries: list[dict[str, Any]], parse) -> tuple[int, dict[str, str]]:

@@ -125,6 +125,8 @@ class Grounded:
     score: float
     missing: MissingReference | None = None
     unresolved_pronoun: bool = False
+    antecedents: list[list[EntityInfo]] = field(default_factory=list)
+    """For a pronoun: what it may refer to, nearest first; each template takes the first that fits it."""
 
 
 @dataclass
@@ -162,6 +164,12 @@ class Reading:
 def _asked_words(role: Role) -> str:
     """The words a clarifying question about an unfilled role names: ``where`` for a destination."""
     return "where" if role.position == "destination" else role.name
+
+
+def _refers(m: Mention, group: list[EntityInfo], antecedents: list[list[EntityInfo]]) -> Grounded:
+    """A pronoun grounded as one of its antecedents (the others kept for relations it does not fit)."""
+    ev = [GroundingEvidence(m.text, e.name, "pronoun", 0.9, "refers to an earlier mention") for e in group]
+    return Grounded(m, list(group), ev, 0.9, antecedents=antecedents)
 
 
 class Outcome(Exception):
@@ -486,7 +494,8 @@ class Parser:
         return m, max(j, i + 1)
 
     # grounding ---------------------------------------------------------------------------------
-    def _ground(self, m: Mention, antecedents: list[EntityInfo], chosen: Mapping[str, str] = NO_CHOICES) -> Grounded:
+    def _ground(self, m: Mention, antecedents: list[list[EntityInfo]],
+                chosen: Mapping[str, str] = NO_CHOICES) -> Grounded:
         world = self.world
         if m.text in chosen and chosen[m.text] in world.entities:
             e = world.entities[chosen[m.text]]
@@ -494,9 +503,7 @@ class Parser:
                 return Grounded(m, [e], [GroundingEvidence(m.text, e.name, "choice", 1.0, "the user's choice")], 1.0)
         if m.pronoun:
             if antecedents:
-                ev = [GroundingEvidence(m.text, e.name, "pronoun", 0.9, "refers to the previous object")
-                      for e in antecedents]
-                return Grounded(m, list(antecedents), ev, 0.9)
+                return _refers(m, antecedents[0], antecedents)
             held = [world.entities[f.args[1]] for f in world.facts
                     if f.predicate == "holding" and len(f.args) == 2 and f.args[1] in world.entities]
             if len(held) == 1:
@@ -607,7 +614,7 @@ class Parser:
         return Grounded(m, [], evidence, 0.0, MissingReference(
             m.text, reason + (f"; the nearest: {near}" if near else ""), tuple(sorted(e.name for e in cands))))
 
-    def _nearest(self, m: Mention, cands: list[EntityInfo], antecedents: list[EntityInfo],
+    def _nearest(self, m: Mention, cands: list[EntityInfo], antecedents: list[list[EntityInfo]],
                  chosen: Mapping[str, str], evidence: list[GroundingEvidence]) -> Grounded:
         """``the block nearest the bin``: the candidate at the least (``furthest``: greatest) distance
         along the table from the entity named after it; ``left of`` / ``right of``: the nearest on that side."""
@@ -676,6 +683,16 @@ class Parser:
         def fits(g: Grounded, role: Role) -> bool:
             return any(e.is_a(role.type) for e in g.entities)
 
+        def antecedent(g: Grounded) -> Grounded:
+            """A pronoun read as the nearest antecedent that fits a role of this relation."""
+            roles = dest_roles if g.mention.prep else t.roles
+            for group in g.antecedents:
+                if any(e.is_a(r.type) for e in group for r in roles):
+                    return g if group is g.antecedents[0] else _refers(g.mention, group, g.antecedents)
+            return g
+
+        grounded = [antecedent(g) if g.antecedents else g for g in grounded]
+
         def place(g: Grounded, roles: list[Role]) -> bool:
             for role in roles:
                 if fits(g, role) and (not fills[role.name] or role.name in t.plural_roles):
@@ -718,6 +735,11 @@ class Parser:
             reading.problem = "mismatch"
             reading.reason = (f"{what} ({kinds}) cannot take part in {self._template_text(t)}, "
                               f"which needs a {wanted}")
+            if g.antecedents:
+                # a pronoun none of whose antecedents fits: ask what it refers to
+                reading.words = g.mention.text
+                reading.candidates = tuple(e.name for r in t.roles for e in self.world.of_type(r.type)
+                                           if not g.mention.prep or r.position == "destination")
             reading.rank -= 0.5
             return reading
         chosen: dict[str, list[EntityInfo]] = {}
@@ -815,7 +837,7 @@ class Parser:
         reading.destination = {r.name: chosen.get(r.name, []) for r in t.roles if r.position == "destination"}
         return reading
 
-    def _read_clause(self, clause: Clause, antecedents: list[EntityInfo],
+    def _read_clause(self, clause: Clause, antecedents: list[list[EntityInfo]],
                      chosen: Mapping[str, str] = NO_CHOICES) -> tuple[Reading, list[Reading]]:
         grounded: list[Grounded] = []
         for m in clause.mentions:
@@ -841,7 +863,7 @@ class Parser:
                     question=f"What does '{g.mention.text}' refer to? " + self._choices(blocks),
                     words=g.mention.text, candidates=blocks))
         sims = self._similarities(clause.text)
-        implied = antecedents if all(m.prep for m in clause.mentions) else []
+        implied = antecedents[0] if antecedents and all(m.prep for m in clause.mentions) else []
         readings = [self._read(t, clause, grounded, float(sims[i]), implied, chosen)
                     for i, t in enumerate(self.templates)]
         readings.sort(key=lambda r: r.rank, reverse=True)
@@ -855,7 +877,8 @@ class Parser:
         evidence: list[GroundingEvidence] = []
         alternatives: list[GoalAlternative] = []
         confidence = 1.0
-        antecedents: list[EntityInfo] = []
+        antecedents: list[list[EntityInfo]] = []
+        """What a pronoun may refer to, nearest clause first: its object, then its destinations."""
         previous: Reading | None = None
         for clause in clauses:
             best, readings = self._read_clause(clause, antecedents, chosen)
@@ -884,7 +907,9 @@ class Parser:
             evidence += best.evidence
             confidence = min(confidence, best.confidence * self._margin(best, readings))
             alternatives += [self._alternative(r) for r in readings[:4]]
-            antecedents = best.objects or antecedents
+            if best.objects:
+                said = [best.objects] + [d for d in best.destination.values() if d]
+                antecedents = said + [a for a in antecedents if a not in said]
             previous = best
         facts, templates, notes = self._consolidate(facts, templates)
         both = [f for f in facts_not if f in facts]
@@ -901,7 +926,7 @@ class Parser:
             evidence=tuple(dict.fromkeys(evidence)), alternatives=tuple(alternatives), notes=tuple(notes),
         )
 
-    def _ellipsis(self, previous: Reading, clause: Clause, antecedents: list[EntityInfo],
+    def _ellipsis(self, previous: Reading, clause: Clause, antecedents: list[list[EntityInfo]],
                   chosen: Mapping[str, str] = NO_CHOICES) -> Reading | None:
         """``… and the blue one too``: the previous relation and destination, for new objects."""
         grounded = [self._ground(m, antecedents, chosen) for m in clause.mentions]
@@ -1021,6 +1046,9 @@ class Parser:
             else:
                 question = t.question.format(objects=what) + " " + self._choices(tuple(options))
             return Clarification(question=question, words=best.words, candidates=tuple(options))
+        if best.problem == "mismatch" and best.words:
+            return Clarification(question=f"What does '{best.words}' refer to? " + self._choices(best.candidates),
+                                 words=best.words, candidates=best.candidates)
         if best.problem == "unsupported":
             return Declined(reason="unsupported", message=f"That goal is not supported: {best.reason}.")
         return Declined(reason="unsupported", message=f"I cannot make a goal of that: {best.reason}.")

@@ -42,3 +42,12 @@ def parser(world, model, records) -> Parser:
     nodes, _ = records
     index = LocalIndex(model, [n for n in nodes if {"Entity", "Concept"} & set(n.labels)])
     return Parser(world, model, index)
+
+
+@pytest.fixture(scope="session")
+def drawer_parser(model) -> Parser:
+    """A parser on the drawer domain's world (its scene: red and blue blocks and the drawer)."""
+    change = load_domain(default_domain_path("drawer"))
+    nodes, rels = list(change.upsert_nodes), list(change.upsert_rels)
+    world = World.from_records(nodes, rels, read_domain_model(nodes, rels, "drawer"))
+    return Parser(world, model, LocalIndex(model, [n for n in nodes if {"Entity", "Concept"} & set(n.labels)]))

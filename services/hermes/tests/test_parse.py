@@ -162,6 +162,23 @@ def test_a_pronoun_refers_to_the_previous_object(parser):
     assert any("step towards" in n for n in result.notes)
 
 
+def test_a_pronoun_refers_to_the_nearest_antecedent_that_fits_the_verb(drawer_parser):
+    result = goal(drawer_parser, "put the red block in the drawer and close it")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("closed(drawer)")}
+    # "in it" takes a destination: the drawer again, though the red block was said first
+    result = goal(drawer_parser, "put the red block in the drawer and put the blue block in it")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("in_drawer(blue_block, drawer)")}
+    # the block is still the nearest antecedent for what takes a block
+    result = goal(drawer_parser, "put the red block in the drawer and lift it")
+    assert F("holding(gripper, red_block)") in result.goal.facts
+
+
+def test_a_pronoun_nothing_said_fits_is_asked_about(drawer_parser):
+    result = drawer_parser.parse("close the drawer and pick it up")
+    assert isinstance(result, Clarification) and result.words == "it"
+    assert set(result.candidates) == {"red_block", "blue_block"}
+
+
 def test_low_confidence_needs_confirmation(world, model, records):
     from logos_hermes.parser import Parser
 
@@ -171,12 +188,14 @@ def test_low_confidence_needs_confirmation(world, model, records):
     assert result.confidence < 0.99
 
 
-def test_the_request_set(parser):
+def test_the_request_set(parser, drawer_parser):
     failures = []
     entries = load_requests(REQUESTS, "tuning")
     assert len(entries) >= 90
-    for entry in entries:
-        problem = check(entry, parser.parse(entry["text"]))
+    drawer = load_requests(REQUESTS, "tuning", domain="drawer")
+    assert drawer
+    for entry, on in [(e, parser) for e in entries] + [(e, drawer_parser) for e in drawer]:
+        problem = check(entry, on.parse(entry["text"]))
         if problem:
             failures.append(f"{entry['text']!r}: {problem}")
     assert not failures, "\n".join(failures)
