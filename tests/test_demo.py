@@ -186,8 +186,10 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     final = json.loads(logos(user, "--json", "plans").stdout)["plans"][0]["uuid"]
     replan = json.loads(logos(user, "--json", "why", final, "--replan").stdout)
     assert [r["kind"] for r in replan["answers"][0]["replacements"]] == ["rehearsal"]
-    assert "pillar" in replan["answers"][0]["replacements"][0]["failure"]
+    failure = replan["answers"][0]["replacements"][0]["failure"]  # typed, with its numbers
+    assert failure["kind"] == "collision" and failure["with_body"] == "pillar", failure
     assert "rehearsal of MoveToPlace(" in " ".join(replan["sentences"])
+    assert "collided with pillar" in " ".join(replan["sentences"])
     direct = logos(user, "--json", "why", final, "2", "--instead", "MoveToPlace(gripper, red_block, red_block, target_bin)")
     assert direct.returncode == 0, direct.stdout + direct.stderr
     answer = json.loads(direct.stdout)["answers"][0]

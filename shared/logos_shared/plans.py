@@ -18,6 +18,7 @@ from typing import Literal
 import msgspec
 
 from logos_shared.facts import Fact
+from logos_shared.world import AnyFailure
 
 INIT = -1
 GOAL = -2
@@ -313,7 +314,7 @@ class PlanExists(msgspec.Struct, frozen=True, tag="plan_exists"):
 class Replacement(msgspec.Struct, frozen=True):
     """Why plan ``plan_id`` was replaced by ``replaced_by``.
 
-    ``kind='rehearsal'``: step ``step`` failed in the rehearsal (``failure``, the physics' account)
+    ``kind='rehearsal'``: step ``step`` failed in the rehearsal (``failure``, as the physics measured it)
     and was excluded; ``kind='observation'``: after the steps done, the world showed ``contradicted``
     facts false that the plan had caused (and ``unexpected`` facts true); ``links`` are the plan's
     causal links whose facts the observation contradicted, from the step that made them to the step
@@ -324,7 +325,7 @@ class Replacement(msgspec.Struct, frozen=True):
     kind: Literal["rehearsal", "observation"]
     step: int | None = None
     signature: str = ""
-    failure: str = ""
+    failure: AnyFailure | None = None
     contradicted: tuple[Fact, ...] = ()
     unexpected: tuple[Fact, ...] = ()
     links: tuple[CausalLink, ...] = ()
@@ -347,7 +348,7 @@ class ReplanExplanation(msgspec.Struct, frozen=True, tag="replan_explanation"):
         for r in self.replacements:
             if r.kind == "rehearsal":
                 out.append(f"plan {r.plan_id[:8]} was replaced by {r.replaced_by[:8]}: the rehearsal of {r.signature} "
-                           f"failed ({r.failure})")
+                           f"failed ({r.failure.explain() if r.failure else 'no account'})")
             else:
                 out.append(f"plan {r.plan_id[:8]} was replaced by {r.replaced_by[:8]}: the observation contradicted "
                            + (", ".join(str(l) for l in r.links) or ", ".join(map(str, r.contradicted))))

@@ -195,7 +195,7 @@ def _replacement(r: Renderer, x: Replacement) -> list[str]:
 
     head = f"Plan {x.plan_id[:8]} gave way to plan {x.replaced_by[:8]}"
     if x.kind == "rehearsal":
-        return [_sentence(f"{head} because the rehearsal of {x.signature} failed in the physics: {x.failure}; "
+        return [_sentence(f"{head} because the rehearsal of {x.signature} failed in the physics: {x.failure.explain() if x.failure else 'no account'}; "
                           "the next plan does without that step")]
     after = f"after {name(x.step)}" if x.step is not None else "before its first step"
     out = [_sentence(f"{head} because {after} the world showed that {r.not_state(f)}") for f in x.contradicted]

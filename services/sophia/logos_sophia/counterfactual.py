@@ -356,7 +356,7 @@ def explain_replan(goal_id: str, plans: Sequence[tuple[StoredPlan, Plan]], citer
             i = imagined.step.index
             replacements.append(Replacement(
                 plan_id=plan_id, replaced_by=nxt.header.plan_id, kind="rehearsal", step=i,
-                signature=imagined.step.signature, failure=imagined.description[len(records.IMAGINED_FAILURE):].strip(),
+                signature=imagined.step.signature, failure=imagined.failure,
                 steps=tuple(plan.signatures)))
             cites.append(citer.step(plan_id, plan, i))
             continue

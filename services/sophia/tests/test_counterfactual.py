@@ -13,6 +13,7 @@ from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.plans import AlternativeComparison, NoPlanExplanation, PlanExists
 from logos_shared.records import PlanHeader, StoredPlan, StoredStep
 from logos_sophia import counterfactual as cf
+from logos_shared.world import Collision
 from logos_sophia.planning import solve
 
 F = Fact.parse
@@ -132,16 +133,18 @@ def test_what_if_plans_on_a_copy_of_the_state(world):
 
 
 def _stored(plan_id, plan, status, steps, **header) -> StoredPlan:
+    """``steps``: (status, description) or (status, description, typed failure) per step."""
     return StoredPlan(PlanHeader(plan_id, IN_BIN, status, goal_id="g1", **header),
-                      tuple(StoredStep(s, st, d) for s, (st, d) in zip(plan.steps, steps)))
+                      tuple(StoredStep(s, *how) for s, how in zip(plan.steps, steps)))
 
 
 def test_replanning_is_explained_by_the_link_the_observation_contradicted(world, plan):
     _, citer = world
     first, second, third = (f"8c7a4d0e-0000-4000-8000-00000000001{i}" for i in range(3))
     planned = [("planned", "")] * 4
+    hit = Collision("pillar", 1.2, (0.1, 0.0, 0.5))
     rehearsed = _stored(first, plan, "failed", [("planned", ""), ("planned", ""),
-                                                ("failed", f"{records.IMAGINED_FAILURE} collision with pillar"),
+                                                ("failed", f"{records.IMAGINED_FAILURE} something else", hit),
                                                 ("planned", "")])
     pushed = _stored(second, plan, "failed", [("done", "")] + planned[1:],
                      contradicted=(F("on(red_block, table)"),), unexpected=(F("on(red_block, elsewhere)"),))
@@ -149,7 +152,7 @@ def test_replanning_is_explained_by_the_link_the_observation_contradicted(world,
     answer = cf.explain_replan("g1", [(rehearsed, plan), (pushed, plan), (done, plan)], citer)
     assert [r.kind for r in answer.replacements] == ["rehearsal", "observation"]
     imagined, observed = answer.replacements
-    assert imagined.step == 2 and imagined.failure == "collision with pillar" and imagined.replaced_by == second
+    assert imagined.step == 2 and imagined.failure == hit and imagined.replaced_by == second
     assert observed.step == 0 and observed.contradicted == (F("on(red_block, table)"),)
     assert [(l.producer, l.fact, l.consumer) for l in observed.links] == [(-1, F("on(red_block, table)"), 1)]
     assert records.step_uuid(second, 1) in {c.uuid for c in answer.cites}
