@@ -42,6 +42,8 @@ for _canon, _syns in COLOURS.items():
 DETERMINERS = frozenset({"the", "a", "an", "this", "that", "these", "those", "my", "your", "our", "its", "some",
                          "any", "another", "other"})
 QUANTIFIERS = frozenset({"all", "every", "each", "both", "everything"})
+COUNTED = {"both": 2}
+"""Quantifiers that say how many entities they stand for."""
 PRONOUNS = frozenset({"it", "them", "they"})
 ONE_WORDS = frozenset({"one", "ones", "thing", "things", "object", "objects", "item", "items"})
 POSITION_WORDS: dict[str, str] = {

@@ -69,6 +69,7 @@ PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "up
                              "toward", "over", "above", "at"})
 NO_CHOICES: Mapping[str, str] = MappingProxyType({})
 """No answers to clarifying questions yet."""
+ORDINALS = ("first", "second", "third", "fourth")
 UNCUED_ACCEPT = 0.8
 """Least confidence for a reading whose relation the clause's verb does not name, when the verb's own
 relation does not fit the entities (below it the request is declined with that misfit)."""
@@ -94,6 +95,8 @@ class Mention:
     pronoun: str | None = None
     one: bool = False
     quant: bool = False
+    count: int | None = None
+    """How many entities the phrase says it stands for (``both``: two)."""
     plural: bool = False
     after_cue: bool = False
     """A verb of the clause comes before the phrase (so it is not the agent addressed: ``robot, …``)."""
@@ -125,6 +128,8 @@ class Grounded:
     score: float
     missing: MissingReference | None = None
     unresolved_pronoun: bool = False
+    ask: Clarification | None = None
+    """Which of the entities the words fit are meant (``both blocks`` with three blocks)."""
     antecedents: list[list[EntityInfo]] = field(default_factory=list)
     """For a pronoun: what it may refer to, nearest first; each template takes the first that fits it."""
 
@@ -437,6 +442,7 @@ class Parser:
                 det = t
             elif t in lexicon.QUANTIFIERS:
                 m.quant = True
+                m.count = lexicon.COUNTED.get(t, m.count)
                 if t == "everything":
                     m.one = True
             elif t == "of" and (m.quant or det) and not has:
@@ -588,11 +594,31 @@ class Parser:
             return self._ground_by_embedding(m)
         if m.one and not m.content:
             score = min(score, 0.85)
+        if m.count is not None and len(cands) > m.count:
+            return self._counted(m, cands, evidence, score, chosen)
         pick = chosen.get(m.text)
         if pick is not None and any(e.name == pick for e in cands):
             cands = [world.entities[pick]]
             evidence.append(GroundingEvidence(m.text, pick, "choice", 1.0, "the user's choice"))
         return Grounded(m, cands, evidence, score)
+
+    def _counted(self, m: Mention, cands: list[EntityInfo], evidence: list[GroundingEvidence], score: float,
+                 chosen: Mapping[str, str]) -> Grounded:
+        """``both blocks`` among three: the ones chosen, asked one at a time (``both blocks``, then
+        ``both blocks, the second``, …) until there are as many as the words say."""
+        picked: list[EntityInfo] = []
+        for k in range(m.count or 0):
+            words = m.text if k == 0 else f"{m.text}, the {ORDINALS[k]}"
+            left = [e for e in cands if e not in picked]
+            pick = self.world.entities.get(chosen.get(words, ""))
+            if pick is None or pick not in left:
+                names = tuple(e.name for e in left)
+                which = f"Which ones do you mean by '{m.text}'? The first:" if k == 0 else f"And the {ORDINALS[k]}:"
+                return Grounded(m, [], evidence, 0.0, ask=Clarification(
+                    question=f"{which} {self._choices(names)}", words=words, candidates=names))
+            picked.append(pick)
+            evidence.append(GroundingEvidence(words, pick.name, "choice", 1.0, "the user's choice"))
+        return Grounded(m, picked, evidence, score)
 
     def _unknown_noun(self, m: Mention, cands: list[EntityInfo], evidence: list[GroundingEvidence]) -> Grounded:
         """``the red ball``: a noun no entity's name or type has. Its meaning may name a Concept
@@ -857,6 +883,8 @@ class Parser:
         if missing:
             raise Outcome(self._not_found(missing, [ev for g in grounded for ev in g.evidence]))
         for g in grounded:
+            if g.ask is not None:
+                raise Outcome(g.ask)
             if g.unresolved_pronoun:
                 blocks = tuple(e.name for e in self.world.of_type("Block"))
                 raise Outcome(Clarification(

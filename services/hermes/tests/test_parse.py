@@ -179,6 +179,24 @@ def test_a_pronoun_nothing_said_fits_is_asked_about(drawer_parser):
     assert set(result.candidates) == {"red_block", "blue_block"}
 
 
+def test_both_among_three_asks_which_two(parser, drawer_parser):
+    asked = parser.parse("put both blocks in the bin")
+    assert isinstance(asked, Clarification) and asked.words == "both blocks"
+    assert set(asked.candidates) == {"red_block", "blue_block", "green_block"}
+    second = parser.parse("put both blocks in the bin", {"both blocks": "red_block"})
+    assert isinstance(second, Clarification) and set(second.candidates) == {"blue_block", "green_block"}
+    result = parser.answer("put both blocks in the bin", (Choice("both blocks", "red_block"),
+                                                            Choice(second.words, "green_block")))
+    assert isinstance(result, ParsedGoal)
+    assert set(result.goal.facts) == {F("in(red_block, target_bin)"), F("in(green_block, target_bin)")}
+    with pytest.raises(BadRequest, match="not one of the choices"):
+        parser.answer("put both blocks in the bin", (Choice("both blocks", "red_block"),
+                                                     Choice(second.words, "red_block")))
+    # two blocks in the world: both are meant, nothing to ask
+    result = goal(drawer_parser, "put both blocks in the drawer")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("in_drawer(blue_block, drawer)")}
+
+
 def test_low_confidence_needs_confirmation(world, model, records):
     from logos_hermes.parser import Parser
 
