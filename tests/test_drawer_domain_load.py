@@ -1,5 +1,6 @@
-"""Bad drawer scenes are refused by name before anything is written: a domain folder whose scene puts
-a block where the drawer opens, and a scene file with a body of a kind its domain lacks. The real
+"""Loading the drawer domain after pick-and-place leaves only the drawer scene's states current; bad
+drawer scenes are refused by name before anything is written: a domain folder whose scene puts a block
+where the drawer opens, and a scene file with a body of a kind its domain lacks. The real
 hcg-store, validator and talos as separate processes, on the real Neo4j."""
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ import sys
 import neo4j
 import pytest
 
-from logos_shared.ontology import default_domain_path
+from logos_shared import records
+from logos_shared.ontology import default_domain_path, load_domain
 
 
 @pytest.fixture()
@@ -34,6 +36,25 @@ def test_the_drawer_domain_is_checked_then_loaded(stack):
     result = logos("ontology", "load", "--domain", "drawer")
     assert result.returncode == 0, result.stdout + result.stderr
     assert "checked drawer against talos: 11 skills, 9 sensors" in result.stdout
+
+
+def current_states(config) -> set[str]:
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        rows, _, _ = driver.execute_query(
+            "MATCH (:Entity)-[:HAS_STATE {current: true}]->(s:State) WHERE s.scope IS NULL RETURN s.name AS name")
+        return {r["name"] for r in rows}
+
+
+def test_loading_a_domain_replaces_the_current_states_of_the_one_before(stack, config):
+    drawer = load_domain(default_domain_path("drawer"))
+    drawer_facts = {str(f) for f in records.current_facts(drawer.upsert_nodes, drawer.upsert_rels)}
+    result = logos("ontology", "load", "--domain", "pick_and_place")
+    assert result.returncode == 0, result.stdout + result.stderr
+    before = current_states(config)
+    assert "on(green_block, table)" in before and "on(green_block, table)" not in drawer_facts
+    result = logos("ontology", "load", "--domain", "drawer")
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert current_states(config) == drawer_facts
 
 
 def test_a_block_where_the_drawer_opens_is_refused_and_nothing_is_loaded(stack, config, tmp_path):

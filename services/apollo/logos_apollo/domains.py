@@ -2,7 +2,8 @@
 
 `load_checked` reads a domain folder (with its imports), asks talos whether every schema has a skill,
 every skill a schema and every predicate a sensor, and commits the domain only when all agree and the
-validator accepts it: a mismatch or a rejection loads nothing.
+validator accepts it: a mismatch or a rejection loads nothing. The domain's scene replaces the world's
+current states: a fact of an earlier domain or scene that the scene does not state stops being current.
 """
 
 from __future__ import annotations
@@ -72,10 +73,18 @@ def check(bus: Bus, name: str, folder: DomainFolder | None, change: GraphChange)
     return checked
 
 
+def _replacing_current(bus: Bus, change: GraphChange) -> GraphChange:
+    graph = bus.call(hcg.GET_ENTITIES, hcg.GetEntities())
+    uuids = {e.name: e.uuid for e in records.entities(graph.nodes, graph.rels) if not e.scope}
+    before = bus.call(hcg.GET_CURRENT_STATE, hcg.GetCurrentState()).facts
+    return records.replacing_current(change, before, uuids)
+
+
 def load_checked(bus: Bus, domain: str | Path, reason: str = "") -> Loaded:
     """Check the domain against talos's skills, then commit it; raises when nothing was loaded."""
     name, folder, change = read(domain)
     checked = check(bus, name, folder, change)
+    change = _replacing_current(bus, change)
     reply = bus.call(hcg.COMMIT, hcg.Commit(change=change, reason=reason or f"ontology load {name}"), timeout=60)
     if isinstance(reply, hcg.Rejected):
         raise DomainRejected(name, reply.violations)

@@ -34,6 +34,7 @@ from logos_shared.records.facts import (
     current_facts,
     fact_of,
     fact_properties,
+    replacing_current,
     state_move,
     state_node,
     state_records,
@@ -60,7 +61,7 @@ __all__ = [
     "IMAGINED_FAILURE", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "Ratings", "StoredPlan",
     "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
-    "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "plan_header",
+    "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "replacing_current", "plan_header",
     "plan_headers", "plan_node", "step_node", "schema_of", "scope_of", "schema_records", "state_move", "state_node", "state_records", "state_uuid",
     "status_change", "step_uuid", "stored_plan", "uuids_by_name", "words_of",
 ]

@@ -84,6 +84,15 @@ def state_move(before: Iterable[Fact], after: Iterable[Fact], uuids: Mapping[str
     return GraphChange(upsert_nodes=tuple(new_nodes), upsert_rels=tuple(new_rels + old_rels))
 
 
+def replacing_current(change: GraphChange, before: Iterable[Fact], uuids: Mapping[str, str]) -> GraphChange:
+    """``change`` (a domain or scene that marks its states current) with every other state of ``before``
+    (the facts current until now) marked not current: what holds afterwards is what ``change`` says."""
+    stale = sorted(set(before) - set(current_facts(change.upsert_nodes, change.upsert_rels)))
+    _, rels = state_records(stale, uuids, current=False)
+    return GraphChange(upsert_nodes=change.upsert_nodes, upsert_rels=change.upsert_rels + tuple(rels),
+                       delete_nodes=change.delete_nodes, delete_rels=change.delete_rels)
+
+
 def is_current(rel: RelRecord) -> bool:
     """A HAS_STATE relationship that marks a state holding now."""
     return rel.type == HAS_STATE and rel.properties.get("current") is True
