@@ -10,7 +10,7 @@ from logos_shared import records
 from logos_shared.domain import DomainModel, Entity, Goal, Parameter, Schema, TypeDef
 from logos_shared.errors import BadRequest
 from logos_shared.facts import Fact
-from logos_shared.graph import NodeRecord, RelRecord
+from logos_shared.graph import GraphChange, NodeRecord, RelRecord
 from logos_shared.ontology import default_domain_path, load_domain
 from logos_shared.plans import Ordering, Plan, PlanStep
 from logos_shared.world import Slipped
@@ -87,7 +87,18 @@ def test_domain_states_round_trip_and_current_flags_give_the_facts(domain):
     assert [(r.end, r.properties["current"]) for r in move.upsert_rels] == [(records.state_uuid(facts[0]), False)]
 
 
-def test_malformed_state_nodes_name_the_property():
+
+def test_a_loaded_scene_replaces_the_facts_current_before(domain):
+    nodes, rels = domain
+    change = GraphChange(upsert_nodes=tuple(nodes), upsert_rels=tuple(rels))
+    uuids = records.domain_uuids(nodes)
+    earlier = Fact("holding", ("gripper", "red_block"))
+    scene = records.current_facts(nodes, rels)
+    replaced = records.replacing_current(change, (earlier, scene[0]), uuids)
+    assert replaced.upsert_nodes == change.upsert_nodes
+    assert replaced.upsert_rels[len(rels):] == (
+        RelRecord("HAS_STATE", uuids["gripper"], records.state_uuid(earlier), {"current": False}),)
+    assert records.current_facts(replaced.upsert_nodes, replaced.upsert_rels) == scene
     with raises_naming("args"):
         records.fact_of(NodeRecord(UUID, ("State",), {"predicate": "on", "args": "red_block"}))
     with raises_naming("predicate", record=UUID):
