@@ -70,6 +70,7 @@ PLACEMENT_PREPS = frozenset({"in", "into", "inside", "within", "on", "onto", "up
 NO_CHOICES: Mapping[str, str] = MappingProxyType({})
 """No answers to clarifying questions yet."""
 ORDINALS = ("first", "second", "third", "fourth")
+"""How the questions for a counted phrase (``both blocks``) name the entity asked for."""
 UNCUED_ACCEPT = 0.8
 """Least confidence for a reading whose relation the clause's verb does not name, when the verb's own
 relation does not fit the entities (below it the request is declined with that misfit)."""

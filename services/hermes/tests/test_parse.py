@@ -177,6 +177,9 @@ def test_a_pronoun_nothing_said_fits_is_asked_about(drawer_parser):
     result = drawer_parser.parse("close the drawer and pick it up")
     assert isinstance(result, Clarification) and result.words == "it"
     assert set(result.candidates) == {"red_block", "blue_block"}
+    # the block and the table were said, but closing takes a drawer: asked, not read as either
+    result = drawer_parser.parse("put the red block on the table and close it")
+    assert isinstance(result, Clarification) and result.words == "it" and result.candidates == ("drawer",)
 
 
 def test_both_among_three_asks_which_two(parser, drawer_parser):
