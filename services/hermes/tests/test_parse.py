@@ -162,6 +162,44 @@ def test_a_pronoun_refers_to_the_previous_object(parser):
     assert any("step towards" in n for n in result.notes)
 
 
+def test_a_pronoun_refers_to_the_nearest_antecedent_that_fits_the_verb(drawer_parser):
+    result = goal(drawer_parser, "put the red block in the drawer and close it")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("closed(drawer)")}
+    # "in it" takes a destination: the drawer again, though the red block was said first
+    result = goal(drawer_parser, "put the red block in the drawer and put the blue block in it")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("in_drawer(blue_block, drawer)")}
+    # the block is still the nearest antecedent for what takes a block
+    result = goal(drawer_parser, "put the red block in the drawer and lift it")
+    assert F("holding(gripper, red_block)") in result.goal.facts
+
+
+def test_a_pronoun_nothing_said_fits_is_asked_about(drawer_parser):
+    result = drawer_parser.parse("close the drawer and pick it up")
+    assert isinstance(result, Clarification) and result.words == "it"
+    assert set(result.candidates) == {"red_block", "blue_block"}
+    # the block and the table were said, but closing takes a drawer: asked, not read as either
+    result = drawer_parser.parse("put the red block on the table and close it")
+    assert isinstance(result, Clarification) and result.words == "it" and result.candidates == ("drawer",)
+
+
+def test_both_among_three_asks_which_two(parser, drawer_parser):
+    asked = parser.parse("put both blocks in the bin")
+    assert isinstance(asked, Clarification) and asked.words == "both blocks"
+    assert set(asked.candidates) == {"red_block", "blue_block", "green_block"}
+    second = parser.parse("put both blocks in the bin", {"both blocks": "red_block"})
+    assert isinstance(second, Clarification) and set(second.candidates) == {"blue_block", "green_block"}
+    result = parser.answer("put both blocks in the bin", (Choice("both blocks", "red_block"),
+                                                            Choice(second.words, "green_block")))
+    assert isinstance(result, ParsedGoal)
+    assert set(result.goal.facts) == {F("in(red_block, target_bin)"), F("in(green_block, target_bin)")}
+    with pytest.raises(BadRequest, match="not one of the choices"):
+        parser.answer("put both blocks in the bin", (Choice("both blocks", "red_block"),
+                                                     Choice(second.words, "red_block")))
+    # two blocks in the world: both are meant, nothing to ask
+    result = goal(drawer_parser, "put both blocks in the drawer")
+    assert set(result.goal.facts) == {F("in_drawer(red_block, drawer)"), F("in_drawer(blue_block, drawer)")}
+
+
 def test_low_confidence_needs_confirmation(world, model, records):
     from logos_hermes.parser import Parser
 
@@ -171,12 +209,14 @@ def test_low_confidence_needs_confirmation(world, model, records):
     assert result.confidence < 0.99
 
 
-def test_the_request_set(parser):
+def test_the_request_set(parser, drawer_parser):
     failures = []
     entries = load_requests(REQUESTS, "tuning")
     assert len(entries) >= 90
-    for entry in entries:
-        problem = check(entry, parser.parse(entry["text"]))
+    drawer = load_requests(REQUESTS, "tuning", domain="drawer")
+    assert drawer
+    for entry, on in [(e, parser) for e in entries] + [(e, drawer_parser) for e in drawer]:
+        problem = check(entry, on.parse(entry["text"]))
         if problem:
             failures.append(f"{entry['text']!r}: {problem}")
     assert not failures, "\n".join(failures)
