@@ -195,9 +195,8 @@ def test_obstacle_is_found_in_rehearsal_and_avoided(user, stack_config):
     answer = json.loads(direct.stdout)["answers"][0]
     assert answer["chosen"].startswith("MoveToPlaceViaWaypoint") and "pillar" in answer["failure"]
     assert answer["verdict"] == "cheaper"  # cheaper on paper; the physics is what rules it out
-    failed = query(user, "MATCH (s:PlanStep {status: 'failed'}) WHERE s.description STARTS WITH 'imagined failure' "
-                         "RETURN s.action, s.description")
-    assert any(row[0] == "MoveToPlace" and "pillar" in row[1] for row in failed)
+    failed = query(user, "MATCH (s:PlanStep {status: 'failed', failed_in: 'rehearsal'}) RETURN s.action, s.failure")
+    assert any(row[0] == "MoveToPlace" and json.loads(row[1])["with_body"] == "pillar" for row in failed), failed
     with Bus(stack_config.bus) as bus:
         assert_resting_in_the_bin(bus)
         observed, scene = outcome_world(bus)

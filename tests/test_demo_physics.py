@@ -61,8 +61,8 @@ def query(env, cypher: str) -> list[list]:
 
 def failed_steps(env, goal_id: str) -> list[tuple[str, AnyFailure]]:
     """The imagined failures recorded for a goal: (action, typed failure), oldest plan first."""
-    rows = query(env, "MATCH (p:Plan {goal_id: $g})-[:HAS_STEP]->(s:PlanStep {status: 'failed'}) "
-                      "WHERE s.failure IS NOT NULL RETURN s.action, s.failure ORDER BY p.created_at"
+    rows = query(env, "MATCH (p:Plan {goal_id: $g})-[:HAS_STEP]->(s:PlanStep {status: 'failed', failed_in: 'rehearsal'}) "
+                      "RETURN s.action, s.failure ORDER BY p.created_at"
                       .replace("$g", json.dumps(goal_id)))
     return [(action, _failure.decode(failure)) for action, failure in rows]
 

@@ -270,9 +270,10 @@ def test_a_plan_round_trips_through_its_records():
     assert records.plan_headers(list(nodes.values())) == (failed,)
     # a step's typed failure round-trips with its numbers
     slip = Slipped(body="a", distance=0.0184, tolerance=0.005, at_time=5.24, into_step_s=0.16, tool_speed=1.2)
-    node = records.step_node(plan_id, StoredStep(STEPS[1], "failed", "imagined failure", slip))
+    node = records.step_node(plan_id, StoredStep(STEPS[1], "failed", "slipped", slip, "rehearsal"))
     nodes[node.uuid] = node
-    assert records.stored_plan(plan_id, nodes.values(), change.upsert_rels).steps[1].failure == slip
+    again = records.stored_plan(plan_id, nodes.values(), change.upsert_rels).steps[1]
+    assert (again.failure, again.failed_in) == (slip, "rehearsal")
 
 
 def test_malformed_plans_name_the_property():
@@ -284,7 +285,8 @@ def test_malformed_plans_name_the_property():
              (plan_node, with_props(step, index=None), "index", step.properties["name"]),
              (plan_node, with_props(step, index="0"), "index", step.properties["name"]),
              (plan_node, with_props(step, status="maybe"), "status", step.properties["name"]),
-             (plan_node, with_props(step, failure='{"kind": "teleported"}'), "failure", step.properties["name"])]
+             (plan_node, with_props(step, failure='{"kind": "teleported"}'), "failure", step.properties["name"]),
+             (plan_node, with_props(step, failed_in="dreams"), "failed_in", step.properties["name"])]
     for bad_plan, bad_step, prop, who in cases:
         with raises_naming(prop, record=who):
             records.stored_plan(header.plan_id, [bad_plan, bad_step, *rest], change.upsert_rels)

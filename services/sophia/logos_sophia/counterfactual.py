@@ -350,8 +350,7 @@ def explain_replan(goal_id: str, plans: Sequence[tuple[StoredPlan, Plan]], citer
     cites: list[Citation] = [citer.plan(stored.header.plan_id) for stored, _ in plans]
     for (stored, plan), (nxt, _) in zip(plans, plans[1:]):
         plan_id = stored.header.plan_id
-        imagined = next((s for s in stored.steps if s.status == "failed"
-                         and s.description.startswith(records.IMAGINED_FAILURE)), None)
+        imagined = next((s for s in stored.steps if s.status == "failed" and s.failed_in == "rehearsal"), None)
         if imagined is not None:
             i = imagined.step.index
             replacements.append(Replacement(

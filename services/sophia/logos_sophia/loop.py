@@ -124,7 +124,7 @@ def instead_of(plan: StoredPlan, index: int, earlier: Iterable[StoredPlan]) -> t
         if other.header.plan_id == plan.header.plan_id or other.header.goal_id != plan.header.goal_id:
             continue
         for s in other.steps:
-            if (s.failure is not None and s.description.startswith(records.IMAGINED_FAILURE)
+            if (s.failure is not None and s.failed_in == "rehearsal"
                     and s.step.signature != target.signature and set(s.step.causes) == set(target.causes)):
                 out.append((other.header.created_at,
                             RuledOut(other.header.plan_id, s.step.index, s.step.signature, s.failure)))
@@ -234,7 +234,7 @@ class GoalRunner:
         return records.status_change(header, steps)
 
     def _record_failure(self, plan_id, header, plan, idx, failure, why) -> None:
-        failed = StoredStep(plan.steps[idx], "failed", f"{records.IMAGINED_FAILURE} {why}", failure)
+        failed = StoredStep(plan.steps[idx], "failed", f"failed in rehearsal: {why}", failure, "rehearsal")
         self.graph.commit(self._status(header, "failed", failed), f"imagined failure in {plan_id}")
 
     def _execute(self, record, plan_id, header, plan, model, uuids) -> tuple[bool, DomainModel]:
@@ -261,7 +261,8 @@ class GoalRunner:
             model = msgspec.structs.replace(model, facts=tuple(sorted(observed)))
             status = "done" if outcome.success else "failed"
             why = "" if outcome.success else f"failed: {outcome.failure.describe() if outcome.failure else '?'}"
-            self.graph.commit(self._status(header, "running", StoredStep(step, status, why, outcome.failure)),
+            self.graph.commit(self._status(header, "running", StoredStep(step, status, why, outcome.failure,
+                                                                        None if outcome.success else "execution")),
                               f"step {step.index} {status}")
             attempt.running = None
             self._say(record, "executed", f"{step.signature}: {status}", plan_id=plan_id, **_about(step),

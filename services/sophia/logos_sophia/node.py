@@ -359,10 +359,10 @@ class SophiaNode(Node):
         except (ValueError, PlanningModelError) as exc:
             raise BadRequest(str(exc), field="instead") from exc
         failed = next((s for p in self._goal_plans(stored) for s in p.steps if s.status == "failed"
-                       and s.step.signature == alternative.signature
-                       and s.description.startswith(records.IMAGINED_FAILURE)), None)
+                       and s.step.signature == alternative.signature and s.failed_in == "rehearsal"), None)
         if failed is not None:
-            answer = msgspec.structs.replace(answer, failure=failed.description[len(records.IMAGINED_FAILURE):].strip())
+            answer = msgspec.structs.replace(
+                answer, failure=failed.failure.explain() if failed.failure is not None else failed.description)
         return msg.ExplanationReply(plan=plan, answer=answer)
 
     def explain_replan(self, req: msg.ExplainReplan) -> msg.ExplanationReply:

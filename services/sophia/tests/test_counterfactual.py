@@ -144,7 +144,7 @@ def test_replanning_is_explained_by_the_link_the_observation_contradicted(world,
     planned = [("planned", "")] * 4
     hit = Collision("pillar", 1.2, (0.1, 0.0, 0.5))
     rehearsed = _stored(first, plan, "failed", [("planned", ""), ("planned", ""),
-                                                ("failed", f"{records.IMAGINED_FAILURE} something else", hit),
+                                                ("failed", "something else", hit, "rehearsal"),
                                                 ("planned", "")])
     pushed = _stored(second, plan, "failed", [("done", "")] + planned[1:],
                      contradicted=(F("on(red_block, table)"),), unexpected=(F("on(red_block, elsewhere)"),))

@@ -41,7 +41,7 @@ from logos_shared.records.facts import (
     state_uuid,
 )
 from logos_shared.records.plans import (
-    IMAGINED_FAILURE,
+    FailedIn,
     PlanHeader,
     StoredPlan,
     StoredStep,
@@ -58,7 +58,7 @@ from logos_shared.records.plans import (
 from logos_shared.records.schemas import domain_model, domain_uuids, model_change, schema_of, schema_records
 
 __all__ = [
-    "IMAGINED_FAILURE", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "Ratings", "StoredPlan",
+    "FailedIn", "WORLD", "ConceptView", "EntityView", "InvalidRecord", "PlanHeader", "Ratings", "StoredPlan",
     "StoredStep", "Taxonomy",
     "concept_records", "concepts", "current_facts", "domain_model", "domain_uuids", "entities", "entity_records",
     "entity_view", "fact_of", "fact_properties", "model_change", "new_id", "plan_change", "replacing_current", "plan_header",

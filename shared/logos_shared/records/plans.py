@@ -4,8 +4,9 @@
   (the goal it was made for, empty for a plan asked for on its own), ``cost``, ``status``,
   ``created_at`` and ``description`` (what became of it);
 - HAS_STEP to one PlanStep node per step (labels Process, PlanStep; ``name``, ``action``, ``args``,
-  ``index``, ``planned_time``, ``cost``, ``status``, ``description``, and ``failure``: the typed failure
-  of a step that failed, as JSON of `logos_shared.world.AnyFailure`, with its numbers), with INSTANCE_OF its schema,
+  ``index``, ``planned_time``, ``cost``, ``status``, ``description``, ``failure``: the typed failure
+  of a step that failed, as JSON of `logos_shared.world.AnyFailure`, with its numbers, and
+  ``failed_in``: ``rehearsal`` or ``execution``), with INSTANCE_OF its schema,
   PERFORMED_BY the entity that performs it, and REQUIRES / REQUIRES_NOT / CAUSES / DELETES its
   ground States;
 - PRECEDES between steps: exactly the plan's necessary orderings, transitively reduced.
@@ -83,8 +84,8 @@ class PlanHeader(msgspec.Struct, frozen=True):
         return cls(plan_id, goal, status, float(plan.cost), goal_id, now())
 
 
-IMAGINED_FAILURE = "imagined failure:"
-"""How a step's description starts when its rehearsal failed (the physics' account follows)."""
+FailedIn = Literal["rehearsal", "execution"]
+"""Where a step failed: in the imagination's rehearsal of the plan, or in the world."""
 
 
 class StoredStep(msgspec.Struct, frozen=True):
@@ -95,6 +96,8 @@ class StoredStep(msgspec.Struct, frozen=True):
     description: str = ""
     failure: AnyFailure | None = None
     """How the step failed, measured (a failed step; None otherwise)."""
+    failed_in: FailedIn | None = None
+    """Where the failure happened (a failed step; None otherwise)."""
 
 
 class StoredPlan(msgspec.Struct, frozen=True):
@@ -121,7 +124,8 @@ def step_node(plan_id: str, stored: StoredStep) -> NodeRecord:
     props = {"name": step.signature, "action": step.schema, "args": list(step.args), "index": step.index,
              "planned_time": float(step.index), "cost": float(step.cost), "status": stored.status}
     put(props, description=stored.description[:500] or None,
-        failure=msgspec.json.encode(stored.failure).decode() if stored.failure is not None else None)
+        failure=msgspec.json.encode(stored.failure).decode() if stored.failure is not None else None,
+        failed_in=stored.failed_in)
     return NodeRecord(step_uuid(plan_id, step.index), (PROCESS, STEP), props)
 
 
@@ -217,7 +221,10 @@ def stored_step(node: NodeRecord, conditions: Mapping[str, tuple[Fact, ...]]) ->
             failure = _failure_json.decode(props.text("failure"))
         except msgspec.DecodeError as exc:
             raise props.fail("failure", f"not a typed failure: {exc}") from exc
-    return StoredStep(step, status, props.text("description", ""), failure)
+    failed_in = props.optional_text("failed_in")
+    if failed_in is not None and failed_in not in FailedIn.__args__:
+        raise props.fail("failed_in", f"{failed_in!r} is not one of {', '.join(FailedIn.__args__)}")
+    return StoredStep(step, status, props.text("description", ""), failure, failed_in)
 
 
 def stored_plan(plan_id: str, nodes: Iterable[NodeRecord], rels: Iterable[RelRecord]) -> StoredPlan:
