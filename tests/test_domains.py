@@ -32,7 +32,7 @@ def node_count(config) -> int:
 def test_a_consistent_domain_is_checked_then_loaded(stack):
     result = load("--domain", "pick_and_place")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "checked pick_and_place against talos: 8 skills, 6 sensors" in result.stdout
+    assert "checked pick_and_place against talos: 10 skills, 6 sensors" in result.stdout
 
 
 TELEPORT = """

@@ -12,13 +12,35 @@ import sys
 import neo4j
 import pytest
 
+from conftest import HARNESS
 from logos_shared import records
+from logos_shared.bus import Bus
+from logos_shared.graph import GraphChange, RelRecord
+from logos_shared.messages import hcg_store as hcg
 from logos_shared.ontology import default_domain_path, load_domain
 
 
 @pytest.fixture()
 def stack(hcg_services, talos_proc):
     return hcg_services
+
+
+@pytest.fixture(scope="module", autouse=True)
+def pick_and_place_after(config, hcg_services, talos_proc):
+    """Leaves the shared stack as the modules after this one expect it: the nodes only the drawer domain
+    has removed through the gated commit, and pick-and-place loaded."""
+    yield
+    drawer_only = sorted({n.uuid for n in load_domain(default_domain_path("drawer")).upsert_nodes}
+                         - {n.uuid for n in load_domain(default_domain_path()).upsert_nodes})
+    with neo4j.GraphDatabase.driver(config.neo4j_uri, auth=config.neo4j_auth()) as driver:
+        rows, _, _ = driver.execute_query(
+            "MATCH (a:Node)-[r]->(b:Node) WHERE a.uuid IN $u OR b.uuid IN $u RETURN type(r) AS t, a.uuid AS a, b.uuid AS b",
+            u=drawer_only)
+    change = GraphChange(delete_nodes=tuple(drawer_only), delete_rels=tuple(RelRecord(r["t"], r["a"], r["b"]) for r in rows))
+    with Bus(config.bus, role=HARNESS) as bus:
+        assert isinstance(bus.call(hcg.COMMIT, hcg.Commit(change=change), timeout=120), hcg.Committed)
+    result = logos("ontology", "load", "--domain", "pick_and_place")
+    assert result.returncode == 0, result.stdout + result.stderr
 
 
 def logos(*args: str) -> subprocess.CompletedProcess:
@@ -35,7 +57,7 @@ def node_count(config) -> int:
 def test_the_drawer_domain_is_checked_then_loaded(stack):
     result = logos("ontology", "load", "--domain", "drawer")
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "checked drawer against talos: 11 skills, 9 sensors" in result.stdout
+    assert "checked drawer against talos: 13 skills, 9 sensors" in result.stdout
 
 
 def current_states(config) -> set[str]:
