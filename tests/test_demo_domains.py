@@ -5,17 +5,14 @@ and the HCG, not from the narration."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from logos_shared.bus import Bus
-from logos_shared.config import load_config
 from logos_shared.facts import Fact
 from logos_shared.messages import talos
 
 from conftest import user_env
+from support.user_stack import lazy_bus, logos
 
 
 @pytest.fixture(scope="module")
@@ -29,24 +26,7 @@ def user(tmp_path_factory):
 @pytest.fixture()
 def bus(user, monkeypatch):
     """Opens a bus to the user's stack when first called (the demo starts the stack)."""
-    for key, value in user.items():
-        if key.startswith("LOGOS_"):
-            monkeypatch.setenv(key, value)
-    opened: list[Bus] = []
-
-    def connect() -> Bus:
-        if not opened:
-            opened.append(Bus(load_config().bus).open())
-        return opened[0]
-
-    yield connect
-    for b in opened:
-        b.close()
-
-
-def logos(env, *args, timeout=600) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "logos_apollo.cli", *args], env=env, capture_output=True,
-                          text=True, timeout=timeout)
+    yield from lazy_bus(user, monkeypatch)
 
 
 def current_states(env, entity: str) -> set[str]:

@@ -6,18 +6,16 @@ from __future__ import annotations
 
 import json
 import subprocess
-import sys
 
 import msgspec
 import pytest
 
-from logos_shared.bus import Bus
-from logos_shared.config import load_config
 from logos_shared.facts import Fact
 from logos_shared.messages import talos
 from logos_shared.world import AnyFailure, Overloaded, Slipped
 
 from conftest import user_env
+from support.user_stack import lazy_bus, logos, query
 
 _failure = msgspec.json.Decoder(AnyFailure)
 
@@ -33,30 +31,7 @@ def user(tmp_path_factory):
 @pytest.fixture()
 def bus(user, monkeypatch):
     """Opens a bus to the user's stack when first called (the demo starts the stack)."""
-    for key, value in user.items():
-        if key.startswith("LOGOS_"):
-            monkeypatch.setenv(key, value)
-    opened: list[Bus] = []
-
-    def connect() -> Bus:
-        if not opened:
-            opened.append(Bus(load_config().bus).open())
-        return opened[0]
-
-    yield connect
-    for b in opened:
-        b.close()
-
-
-def logos(env, *args, timeout=600) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "logos_apollo.cli", *args], env=env, capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def query(env, cypher: str) -> list[list]:
-    result = logos(env, "--json", "query", cypher, timeout=60)
-    assert result.returncode == 0, result.stderr
-    return [[json.loads(v) for v in row] for row in json.loads(result.stdout)["rows"]]
+    yield from lazy_bus(user, monkeypatch)
 
 
 def failed_steps(env, goal_id: str) -> list[tuple[str, AnyFailure]]:
